@@ -77,6 +77,12 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_REPORT_FORCE_BALANCE = 104
   integer(c_int32_t), parameter :: LBIB_REPORT_MAX_NODE_SPEED = 105
   integer(c_int32_t), parameter :: LBIB_REPORT_LAST_GOOD_STEP = 106
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_STEP = 107
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_FORCES = 108
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_SPREAD = 109
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_FLUID = 110
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_INTERP = 111
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_GUARDS = 112
 
   ! ---- enum lbib_collision -------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_COLLISION_BGK = 0

@@ -115,7 +115,16 @@ enum lbib_report {
     LBIB_REPORT_FORCE_BALANCE = 104,  /* |Σ_X f(X) − Σ of the forces that went in| / Σ |forces|:
                                          momentum balance of the last step's spreading (round-off) */
     LBIB_REPORT_MAX_NODE_SPEED = 105, /* largest node speed of the last step */
-    LBIB_REPORT_LAST_GOOD_STEP = 106  /* step of the last passed full guard check (or of the start) */
+    LBIB_REPORT_LAST_GOOD_STEP = 106, /* step of the last passed full guard check (or of the start) */
+    /* Wall-clock seconds spent in lbib_sim_step since the simulation was created (or
+     * loaded), in total and by part of the step; the parts sum to about the total.
+     * Cheap to keep (a clock read per part per step); for profiling a scene. */
+    LBIB_REPORT_TIME_STEP = 107,      /* whole steps */
+    LBIB_REPORT_TIME_FORCES = 108,    /* node forces (membrane models, tethers, host) and node checks */
+    LBIB_REPORT_TIME_SPREAD = 109,    /* spreading (eq. 6.5) and the force field's reset */
+    LBIB_REPORT_TIME_FLUID = 110,     /* collision, streaming and boundaries */
+    LBIB_REPORT_TIME_INTERP = 111,    /* velocity on the nodes' supports, interpolation (eq. 6.6), node update */
+    LBIB_REPORT_TIME_GUARDS = 112     /* full guard checks and rollback copies */
 };
 
 enum lbib_collision {

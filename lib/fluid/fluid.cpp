@@ -333,6 +333,143 @@ void Fluid<Real>::moments(int64_t cell, const double F[3], double& rho, double u
   for (int a = 0; a < 3; ++a) u[a] = (j[a] + 0.5 * F[a]) / rho;
 }
 
+namespace {
+
+// Density and velocity u = (Σ f c + F/2)/ρ of the cells [x0, x1) of a row, population
+// q of cell x at pp_q[x]; F (AoS, the row's force field) or, if null, f0 for every
+// cell. In double, summed q = 0..18 like moments() (so the values are the same),
+// vectorised along x (the 19 pointers as parameters, as in run_cells_impl).
+// (HasF, WantRho, WantU are template parameters: a load under a run-time condition is
+// not if-converted, "no vectype for stmt", and the loop stays scalar.)
+template <class Real, bool HasF, bool WantRho, bool WantU, int... I>
+void row_moments_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, const double* __restrict F,
+                      const double* f0, double* __restrict rho_out, double* __restrict u,
+                      Each<I, const Real*>... pp) {
+  const double g0 = f0[0], g1 = f0[1], g2 = f0[2];
+#define LBIB_MOMENTS_CELL(x)                                                                 \
+  {                                                                                          \
+    double m = 0, j0 = 0, j1 = 0, j2 = 0;                                                    \
+    ((m += double(pp[x])), ...);                                                             \
+    ((j0 += cx[I] * double(pp[x])), ...);                                                    \
+    ((j1 += cy[I] * double(pp[x])), ...);                                                    \
+    ((j2 += cz[I] * double(pp[x])), ...);                                                    \
+    const double rho = 1.0 + m;                                                              \
+    double F0 = g0, F1 = g1, F2 = g2;                                                        \
+    if constexpr (HasF) {                                                                    \
+      F0 = F[3 * (x)];                                                                       \
+      F1 = F[3 * (x) + 1];                                                                   \
+      F2 = F[3 * (x) + 2];                                                                   \
+    }                                                                                        \
+    if constexpr (WantRho) rho_out[x] = rho;                                                 \
+    if constexpr (WantU) {                                                                   \
+      u[3 * (x)] = (j0 + 0.5 * F0) / rho;                                                    \
+      u[3 * (x) + 1] = (j1 + 0.5 * F1) / rho;                                                \
+      u[3 * (x) + 2] = (j2 + 0.5 * F2) / rho;                                                \
+    }                                                                                        \
+  }
+  // As in the step: a read prefetch of each stream 8 lines ahead before every line
+  // (rows follow each other in every stream, so it runs on into the next row).
+  constexpr int64_t V = 64 / int64_t(sizeof(Real)), ahead = 8 * V;
+  int64_t xb = x0;
+  for (; xb + V <= x1; xb += V) {
+    ((__builtin_prefetch(pp + xb + ahead, 0, 3)), ...);
+#pragma GCC ivdep
+    for (int64_t x = xb; x < xb + V; ++x) LBIB_MOMENTS_CELL(x)
+  }
+  for (int64_t x = xb; x < x1; ++x) LBIB_MOMENTS_CELL(x)
+#undef LBIB_MOMENTS_CELL
+}
+
+template <class Real, int... I>
+inline void row_moments_unpack(std::integer_sequence<int, I...> seq, const Real* const* p, int64_t x0, int64_t x1,
+                               const double* F, const double* f0, double* rho, double* u) {
+  const int variant = (F ? 4 : 0) | (rho ? 2 : 0) | (u ? 1 : 0);
+  switch (variant) {
+    case 1: return row_moments_impl<Real, false, false, true>(seq, x0, x1, F, f0, rho, u, p[I]...);
+    case 2: return row_moments_impl<Real, false, true, false>(seq, x0, x1, F, f0, rho, u, p[I]...);
+    case 3: return row_moments_impl<Real, false, true, true>(seq, x0, x1, F, f0, rho, u, p[I]...);
+    case 5: return row_moments_impl<Real, true, false, true>(seq, x0, x1, F, f0, rho, u, p[I]...);
+    case 6: return row_moments_impl<Real, true, true, false>(seq, x0, x1, F, f0, rho, u, p[I]...);
+    case 7: return row_moments_impl<Real, true, true, true>(seq, x0, x1, F, f0, rho, u, p[I]...);
+    default: return;  // nothing asked for
+  }
+}
+
+}  // namespace
+
+template <class Real>
+void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho,
+                              double* u) const {
+  const auto& gr = grid_;
+  const int64_t G = gr.ghost_cells(), nx = gr.nx;
+  auto wrap = [](int64_t v, int64_t len, bool periodic) {
+    return !periodic ? v : (v < 0 ? v + len : (v >= len ? v - len : v));
+  };
+  // Population q of cell x of the row is at p[q][x] (at parity 1 unwrapped along x:
+  // the periodic end cells are done apart; walls live in the ghost layer).
+  const Real* p[Q];
+  for (int q = 0; q < Q; ++q)
+    p[q] = parity_ == 0 ? f_.data() + q * G + gr.gcell(0, y, z)
+                        : f_.data() + opposite(q) * G +
+                              gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
+                              cx[q];
+  const bool ends = parity_ == 1 && periodic_[0];
+  const int64_t r = y + gr.ny * z;
+  for (int64_t k = run_begin_[size_t(r)]; k < run_begin_[size_t(r + 1)]; ++k) {
+    int64_t x0 = runs_[size_t(k)].x0, x1 = runs_[size_t(k)].x1;
+    if (ends && x0 == 0) {
+      row_end_moments(0, y, z, F, f0, rho, u);
+      ++x0;
+    }
+    if (ends && x1 == nx && x1 > x0) {
+      row_end_moments(nx - 1, y, z, F, f0, rho, u);
+      --x1;
+    }
+    if (x1 > x0) row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, F, f0, rho, u);
+  }
+}
+
+// One cell through the general slot mapping (the wrapped end cells of a row).
+template <class Real>
+void Fluid<Real>::row_end_moments(int64_t x, int64_t y, int64_t z, const double* F, const double f0[3],
+                                  double* rho, double* u) const {
+  const Real* p[Q];
+  const auto& gr = grid_;
+  const int64_t G = gr.ghost_cells();
+  auto wrap = [](int64_t v, int64_t len, bool periodic) {
+    return !periodic ? v : (v < 0 ? v + len : (v >= len ? v - len : v));
+  };
+  // Parity 1 on a periodic x axis: population q of x is in slot (opp q, x − c_q), wrapped.
+  for (int q = 0; q < Q; ++q)
+    p[q] = f_.data() + opposite(q) * G +
+           gr.gcell(wrap(x - cx[q], gr.nx, true), wrap(y - cy[q], gr.ny, periodic_[1]),
+                    wrap(z - cz[q], gr.nz, periodic_[2])) -
+           x;
+  row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, p, x, x + 1, F, f0, rho, u);
+}
+
+template <class Real>
+void Fluid<Real>::macroscopic(const double* F, const double f0[3], double* rho, double* u, int threads) const {
+  const auto& gr = grid_;
+  const int64_t rows = gr.ny * gr.nz, nx = gr.nx;
+  const int nthreads = resolve_threads(threads);
+  (void)nthreads;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (gr.cells() >= 16384)
+  for (int64_t r = 0; r < rows; ++r) {
+    double* rr = rho ? rho + r * nx : nullptr;
+    double* uu = u ? u + 3 * r * nx : nullptr;
+    // Solid cells: zero density and velocity.
+    if (run_begin_[size_t(r + 1)] - run_begin_[size_t(r)] != 1 || runs_[size_t(run_begin_[size_t(r)])].x0 != 0 ||
+        runs_[size_t(run_begin_[size_t(r)])].x1 != nx) {
+      for (int64_t x = 0; x < nx; ++x) {
+        if (rr) rr[x] = 0.0;
+        if (uu) uu[3 * x] = uu[3 * x + 1] = uu[3 * x + 2] = 0.0;
+      }
+    }
+    row_moments(r % gr.ny, r / gr.ny, F ? F + 3 * r * nx : nullptr, f0, rr, uu);
+  }
+}
+
 template <class Real>
 void Fluid<Real>::totals(double& mass, double momentum[3]) const {
   const auto& gr = grid_;

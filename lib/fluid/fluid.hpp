@@ -111,6 +111,15 @@ class Fluid {
 
   // Density and velocity u = (Σ f c + F/2)/ρ of interior cell `cell`.
   void moments(int64_t cell, const double F[3], double& rho, double u[3]) const;
+  // ρ and u as moments() for every fluid cell of row (y, z), into rho[x] and
+  // u[3x .. 3x+2] (either may be nullptr); F: the row's force field (AoS, 3 per cell)
+  // or nullptr for f0 on every cell. Vectorised along the row with the slot mapping
+  // resolved once per row, and the same arithmetic and order as moments(), so the
+  // values are identical (the IBM's interpolation, the guards, the output fields).
+  void row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u) const;
+  // The same for the whole lattice (rho: 1 per cell, u: 3 per cell, each may be
+  // nullptr; F: 3 per cell or nullptr); solid cells get ρ = 0 and u = 0.
+  void macroscopic(const double* F, const double f0[3], double* rho, double* u, int threads) const;
   // Σ f and Σ f c over all fluid cells (with the rest weights added back).
   void totals(double& mass, double momentum[3]) const;
   // True if every population of every fluid cell is finite.
@@ -138,6 +147,8 @@ class Fluid {
   template <Collision C, bool HasField>
   bool step_impl(const Relaxation& relax, const double* force, const double body[3], int threads, int64_t& bad);
   int64_t scan_densities(int threads) const;
+  void row_end_moments(int64_t x, int64_t y, int64_t z, const double* F, const double f0[3], double* rho,
+                       double* u) const;
   int64_t first_bad_cell() const;
   int64_t cell_to_ghost(int64_t cell) const {
     const auto& gr = grid_;

@@ -81,6 +81,203 @@ bool node_stencil(const Domain& d, const double p[3], NodeStencil& out) {
   return true;
 }
 
+// Support of a node as three one-dimensional index/weight lists, for a domain
+// without solids where all W³ cells are owned by the fluid (no renormalisation):
+// the weights of node_stencil, cell (kx, ky, kz) weighing (wx·wy)·wz as there.
+template <Stencil S>
+struct Separable {
+  static constexpr int W = Kernel<S>::width;
+  int64_t i[3][W];
+  double w[3][W];
+};
+
+// Fills s and returns true, or returns false when a support index lies beyond a
+// wall or the domain has solids (node_stencil is needed there).
+template <Stencil S>
+bool separable_stencil(const Domain& d, const double p[3], Separable<S>& s) {
+  using K = Kernel<S>;
+  constexpr int W = K::width;
+  if (d.solid) return false;
+  for (int a = 0; a < 3; ++a) {
+    const long i0 = K::first(p[a]);
+    const int64_t n = d.n[a];
+    for (int k = 0; k < W; ++k) s.w[a][k] = K::phi(p[a] - static_cast<double>(i0 + k));
+    if (d.periodic[a]) {
+      // One division at most per axis (positions are never wrapped, so i0 may lie
+      // far outside), then the support's indices wrap by one subtraction.
+      int64_t i = i0;
+      if (i < 0 || i >= n) {
+        i %= n;
+        if (i < 0) i += n;
+      }
+      for (int k = 0; k < W; ++k, ++i) s.i[a][k] = i >= n ? i - n : i;
+      if (n < W)
+        for (int k = 0; k < W; ++k) s.i[a][k] %= n;
+    } else {
+      if (i0 < 0 || i0 + W > n) return false;
+      for (int k = 0; k < W; ++k) s.i[a][k] = i0 + k;
+    }
+  }
+  return true;
+}
+
+// Software prefetch of the support rows of the node at p in a field of 3 doubles per
+// cell (the force field or the velocity): the fields are far larger than the caches
+// and a node's W² rows are scattered, so without it every node waits on memory.
+// Called for the node a few places ahead in the visiting order.
+template <Stencil S>
+inline void prefetch_support(const Domain& d, const double* p, const double* field) {
+  using K = Kernel<S>;
+  constexpr int W = K::width;
+  int64_t i[3];
+  for (int a = 0; a < 3; ++a) {
+    i[a] = K::first(p[a]);
+    if (i[a] < 0 || i[a] >= d.n[a]) {
+      if (!d.periodic[a]) return;
+      i[a] %= d.n[a];
+      if (i[a] < 0) i[a] += d.n[a];
+    }
+  }
+  for (int kz = 0; kz < W; ++kz) {
+    const int64_t z = i[2] + kz >= d.n[2] ? i[2] + kz - d.n[2] : i[2] + kz;
+    if (z >= d.n[2]) continue;
+    for (int ky = 0; ky < W; ++ky) {
+      const int64_t y = i[1] + ky >= d.n[1] ? i[1] + ky - d.n[1] : i[1] + ky;
+      if (y >= d.n[1]) continue;
+      const double* row = field + 3 * (i[0] + d.n[0] * (y + d.n[1] * z));
+      __builtin_prefetch(row, 1, 3);
+      __builtin_prefetch(row + 3 * W - 1, 1, 3);
+    }
+  }
+}
+
+// Prefetch of a node array (3 doubles per node) that is about to be visited in a
+// scattered order: read in the visiting order its lines would each miss on their
+// own, one after another; fetched as one stream they arrive together.
+inline void prefetch_nodes(const double* a, int64_t n) {
+  for (int64_t k = 0; k < 3 * n; k += 8) __builtin_prefetch(a + k, 0, 3);
+}
+
+// How many nodes ahead prefetch_support runs.
+inline constexpr int64_t kPrefetchAhead = 6;
+
+// Marks of the rows (y + ny·z) that spreading wrote into (and whose cells
+// interpolation will read): equal to `stamp` when written this step.
+struct Marks {
+  uint32_t* row = nullptr;
+  uint32_t stamp = 0;
+};
+
+// eq. 6.5 restricted to the cells of the z planes [z0, z1) (all planes if z1 <= z0),
+// nodes taken in `order` (a permutation of 0..n-1, or nullptr for 0..n-1):
+// several threads, each owning a range of planes, spread the same node list without
+// sharing a cell, and every cell receives its terms in node order whatever the
+// ranges, so the result does not depend on the number of threads. Marks every row
+// written. Every node must be supported.
+template <Stencil S>
+void spread_planes(const Domain& d, const double* x, const double* F, int64_t n, const int32_t* order,
+                   double* field, int64_t z0, int64_t z1, const Marks& mk) {
+  constexpr int W = Kernel<S>::width;
+  const bool all = z1 <= z0;
+  const int64_t nx = d.n[0], nxy = d.n[0] * d.n[1];
+  auto mine = [&](int64_t z) { return all || (z >= z0 && z < z1); };
+  auto add = [&](int64_t cell, double w, const double* f) {
+    double* dst = field + 3 * cell;
+    dst[0] += w * f[0];
+    dst[1] += w * f[1];
+    dst[2] += w * f[2];
+  };
+  Separable<S> s;
+  NodeStencil st;
+  if (order) {
+    prefetch_nodes(x, n);
+    prefetch_nodes(F, n);
+  }
+  for (int64_t k = 0; k < n; ++k) {
+    const int64_t i = order ? order[k] : k;
+    const double* p = x + 3 * i;
+    const double* f = F + 3 * i;
+    if (k + kPrefetchAhead < n) {
+      const int64_t ia = order ? order[k + kPrefetchAhead] : k + kPrefetchAhead;
+      prefetch_support<S>(d, x + 3 * ia, field);
+    }
+    if (!all) {
+      // Cheap rejection of nodes whose support misses the planes of this range.
+      const long iz0 = Kernel<S>::first(p[2]);
+      bool any = false;
+      for (int k = 0; k < W; ++k) {
+        int64_t z = iz0 + k;
+        if (d.periodic[2]) {
+          z %= d.n[2];
+          if (z < 0) z += d.n[2];
+        }
+        any = any || mine(z);
+      }
+      if (!any) continue;
+    }
+    if (separable_stencil<S>(d, p, s)) {
+      for (int kz = 0; kz < W; ++kz) {
+        if (!mine(s.i[2][kz])) continue;
+        for (int ky = 0; ky < W; ++ky) {
+          const int64_t row = s.i[1][ky] + d.n[1] * s.i[2][kz];
+          mk.row[row] = mk.stamp;
+          for (int kx = 0; kx < W; ++kx) add(s.i[0][kx] + nx * row, s.w[0][kx] * s.w[1][ky] * s.w[2][kz], f);
+        }
+      }
+    } else if (node_stencil<S>(d, p, st)) {
+      for (int k = 0; k < st.count; ++k)
+        if (mine(st.cell[k] / nxy)) {
+          add(st.cell[k], st.w[k], f);
+          mk.row[st.cell[k] / nx] = mk.stamp;
+        }
+    }
+  }
+}
+
+// eq. 6.6 from a velocity field u (AoS, 3 per cell) that holds the velocity at least
+// on every support cell of the nodes: U_i = Σ_X u(X) δ(X − x_i), nodes visited in
+// `order` (or nullptr: 0..n-1).
+template <Stencil S>
+void interpolate_field(const Domain& d, const double* x, int64_t n, const int32_t* order, const double* u,
+                       double* U) {
+  constexpr int W = Kernel<S>::width;
+  Separable<S> s;
+  NodeStencil st;
+  if (order) prefetch_nodes(x, n);
+  for (int64_t k = 0; k < n; ++k) {
+    const int64_t i = order ? order[k] : k;
+    const double* p = x + 3 * i;
+    if (k + kPrefetchAhead < n) {
+      const int64_t ia = order ? order[k + kPrefetchAhead] : k + kPrefetchAhead;
+      prefetch_support<S>(d, x + 3 * ia, u);
+    }
+    double acc[3] = {0.0, 0.0, 0.0};
+    if (separable_stencil<S>(d, p, s)) {
+      for (int kz = 0; kz < W; ++kz)
+        for (int ky = 0; ky < W; ++ky) {
+          const int64_t row = s.i[1][ky] + d.n[1] * s.i[2][kz];
+          for (int kx = 0; kx < W; ++kx) {
+            const double w = s.w[0][kx] * s.w[1][ky] * s.w[2][kz];
+            const double* v = u + 3 * (s.i[0][kx] + d.n[0] * row);
+            acc[0] += w * v[0];
+            acc[1] += w * v[1];
+            acc[2] += w * v[2];
+          }
+        }
+    } else if (node_stencil<S>(d, p, st)) {
+      for (int k = 0; k < st.count; ++k) {
+        const double* v = u + 3 * st.cell[k];
+        acc[0] += st.w[k] * v[0];
+        acc[1] += st.w[k] * v[1];
+        acc[2] += st.w[k] * v[2];
+      }
+    }
+    U[3 * i] = acc[0];
+    U[3 * i + 1] = acc[1];
+    U[3 * i + 2] = acc[2];
+  }
+}
+
 // Index of the first node without fluid support, or -1.
 template <Stencil S>
 int64_t first_unsupported(const Domain& d, const double* x, int64_t n) {

@@ -1,10 +1,13 @@
 // Stability guards, the rollback snapshot and the self-report of a Simulation.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "error.hpp"
 #include "sim/diagnostics.hpp"
+#include "fluid/memory.hpp"
+#include "fluid/parallel.hpp"
 #include "sim/simulation.hpp"
 
 namespace lbib::sim {
@@ -46,6 +49,27 @@ void Simulation::set_guard_real(int key, double value) {
   touch();
 }
 
+namespace {
+
+// dst = src in parallel, dst on huge pages when first allocated: the rollback copy
+// of the populations is the guards' largest cost (two passes over the lattice).
+template <class T>
+void parallel_copy(std::vector<T>& dst, const std::vector<T>& src, int threads) {
+  if (dst.capacity() < src.size()) {
+    std::vector<T>().swap(dst);
+    dst.reserve(src.size());
+    fluid::advise_huge_pages(dst.data(), src.size() * sizeof(T));
+  }
+  dst.resize(src.size());
+  const int64_t n = int64_t(src.size()), chunk = 1 << 16;
+  const int nthreads = fluid::resolve_threads(threads);
+  (void)nthreads;
+#pragma omp parallel for schedule(static) num_threads(nthreads) if (n >= 4 * chunk)
+  for (int64_t b = 0; b < n; b += chunk) std::copy(src.begin() + b, src.begin() + std::min(n, b + chunk), dst.begin() + b);
+}
+
+}  // namespace
+
 void Simulation::take_snapshot() {
   if (!snapshot_) snapshot_ = std::make_unique<Snapshot>();
   Snapshot& s = *snapshot_;
@@ -53,16 +77,16 @@ void Simulation::take_snapshot() {
   // Const access: copying out must not mark the populations as written.
   if (fluid_f_) {
     const auto& fl = static_cast<const fluid::Fluid<float>&>(*fluid_f_);
-    s.pops_f = fl.populations();
+    parallel_copy(s.pops_f, fl.populations(), threads_);
     s.parity = fl.parity();
     s.pops_d.clear();
   } else {
     const auto& fl = static_cast<const fluid::Fluid<double>&>(*fluid_d_);
-    s.pops_d = fl.populations();
+    parallel_copy(s.pops_d, fl.populations(), threads_);
     s.parity = fl.parity();
     s.pops_f.clear();
   }
-  s.force = force_;
+  parallel_copy(s.force, force_, threads_);
   s.last_body = last_body_;
   s.meshes.clear();
   for (const auto& [id, m] : meshes_) s.meshes[id] = {m.x, m.v, m.force};
@@ -89,6 +113,7 @@ void Simulation::unstable(const std::string& what) {
       fluid_d_->set_parity(s.parity);
     }
     force_ = s.force;
+    force_incremental_ = false;
     last_body_ = s.last_body;
     for (auto& [id, m] : meshes_) {
       const auto& saved = s.meshes.at(id);
@@ -109,22 +134,44 @@ std::string Simulation::check_guards() const {
   std::ostringstream why;
   const auto& gr = grid_;
   const int64_t n = gr.cells();
-  // Fluid: density bounds and local Mach number, one pass over the populations.
-  int64_t bad = -1;
-  double bad_rho = 0, bad_mach = 0;
+  // Fluid: density bounds and local Mach number, one pass over the populations, row
+  // by row in parallel (vectorised moments, fluid/fluid.hpp); the first bad cell in
+  // cell order is reported.
+  const int64_t rows = gr.ny * gr.nz, nx = gr.nx;
+  int64_t first = std::numeric_limits<int64_t>::max();
+  const int nthreads = fluid::resolve_threads(threads_);
+  (void)nthreads;
+  (void)n;
+  const double* F = force_.empty() ? nullptr : force_.data();
   with_fluid([&](const auto& fl) {
-    for (int64_t c = 0; c < n && bad < 0; ++c) {
-      if (!fl.is_fluid(c)) continue;
-      double rho, u[3];
-      fl.moments(c, force_.empty() ? last_body_.data() : &force_[size_t(3 * c)], rho, u);
-      const double mach = std::sqrt(3.0 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]));
-      if (!(rho >= guard_.density_min && rho <= guard_.density_max) || !(mach <= guard_.max_mach)) {
-        bad = c;
-        bad_rho = rho;
-        bad_mach = mach;
+#pragma omp parallel num_threads(nthreads) reduction(min : first) if (n >= 16384)
+    {
+      std::vector<double> rho(static_cast<size_t>(nx)), u(static_cast<size_t>(3 * nx));
+#pragma omp for schedule(static)
+      for (int64_t r = 0; r < rows; ++r) {
+        std::fill(rho.begin(), rho.end(), 1.0);  // solid cells pass
+        std::fill(u.begin(), u.end(), 0.0);
+        fl.row_moments(r % gr.ny, r / gr.ny, F ? F + 3 * r * nx : nullptr, last_body_.data(), rho.data(), u.data());
+        for (int64_t x = 0; x < nx; ++x) {
+          const double* v = &u[size_t(3 * x)];
+          const double mach = std::sqrt(3.0 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+          const double d = rho[size_t(x)];
+          if (!(d >= guard_.density_min && d <= guard_.density_max) || !(mach <= guard_.max_mach)) {
+            first = std::min(first, r * nx + x);
+            break;
+          }
+        }
       }
     }
   });
+  const int64_t bad = first == std::numeric_limits<int64_t>::max() ? -1 : first;
+  double bad_rho = 0, bad_mach = 0;
+  if (bad >= 0)
+    with_fluid([&](const auto& fl) {
+      double u[3];
+      fl.moments(bad, F ? F + 3 * bad : last_body_.data(), bad_rho, u);
+      bad_mach = std::sqrt(3.0 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]));
+    });
   if (bad >= 0) {
     const int64_t x = bad % gr.nx, y = (bad / gr.nx) % gr.ny, z = bad / (gr.nx * gr.ny);
     why << "guard at step " << step_ << ": cell (" << x << ", " << y << ", " << z << ") has density " << bad_rho
@@ -209,6 +256,12 @@ double Simulation::report(int key) const {
     }
     case LBIB_REPORT_MAX_NODE_SPEED: return max_node_speed_;
     case LBIB_REPORT_LAST_GOOD_STEP: return double(last_good_step_);
+    case LBIB_REPORT_TIME_STEP:
+    case LBIB_REPORT_TIME_FORCES:
+    case LBIB_REPORT_TIME_SPREAD:
+    case LBIB_REPORT_TIME_FLUID:
+    case LBIB_REPORT_TIME_INTERP:
+    case LBIB_REPORT_TIME_GUARDS: return time_[size_t(key - LBIB_REPORT_TIME_STEP)];
     default: fail(LBIB_EINVAL, "key ", key, " is not a real option or report");
   }
 }

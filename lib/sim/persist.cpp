@@ -98,6 +98,7 @@ void Simulation::save_checkpoint(const std::string& path) const {
     add_vec(w, p + "host", m.host);
     add_vec(w, p + "anchor", m.anchor);
     add_vec(w, p + "tri", m.tri);
+    add_vec(w, p + "order", m.order);  // the coupling's node order: a restart spreads identically
     const membrane::Moduli mod = m.membrane ? m.membrane->moduli() : membrane::Moduli{};
     const double mr[7] = {double(static_cast<int>(m.model)), m.k_tether, mod.ks, mod.kalpha, mod.kb, mod.kv, mod.ka};
     w.add(p + "model", mr, sizeof mr);
@@ -180,6 +181,16 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     if (!m.host.empty() && m.host.size() != nx3) bad(p + "host size");
     m.anchor = r.get_array<double>(p + "anchor", nx3);
     m.tri = r.get_array<int32_t>(p + "tri");
+    if (r.has(p + "order")) {
+      m.order = r.get_array<int32_t>(p + "order", nx3 / 3);
+      std::vector<char> seen(nx3 / 3, 0);
+      for (int32_t v : m.order) {
+        if (v < 0 || size_t(v) >= nx3 / 3 || seen[size_t(v)]) bad(p + "order");
+        seen[size_t(v)] = 1;
+      }
+    } else {
+      m.order = spatial_order(m.x);  // written before the order was saved
+    }
     for (int32_t v : m.tri)
       if (v < 0 || size_t(v) >= nx3 / 3) bad(p + "triangle index");
     const auto mr = r.get_array<double>(p + "model", 7);

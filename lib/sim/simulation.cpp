@@ -1,6 +1,7 @@
 #include "sim/simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -72,6 +73,7 @@ void Simulation::set_body_force(const std::array<double, 3>& f) {
   if (!finite3(f.data()))
     fail(LBIB_EINVAL, "body force must be finite, got (", f[0], ", ", f[1], ", ", f[2], ")");
   body_ = f;
+  force_incremental_ = false;
   if (step_ == 0) refresh_static_force();
   touch();
 }
@@ -232,6 +234,7 @@ bool Simulation::force_field_active() const { return !host_force_.empty() || !me
 // body force on every fluid cell plus the host field.
 void Simulation::refresh_static_force() {
   last_body_ = body_;
+  force_incremental_ = false;
   if (!force_field_active()) {
     force_.clear();
     return;
@@ -265,10 +268,18 @@ void Simulation::step(int64_t n) {
     totals(mass0_, p);
   }
   const bool guarded = guard_.interval > 0;
+  using clock = std::chrono::steady_clock;
+  struct Timer {  // adds the wall time of this call to the total, however it ends
+    double& total;
+    clock::time_point t0 = clock::now();
+    ~Timer() { total += std::chrono::duration<double>(clock::now() - t0).count(); }
+  } timer{time_[0]};
   for (int64_t s = 0; s < n; ++s) {
     if (guarded && guard_.rollback && !snapshot_) {
+      const auto t0 = clock::now();
       take_snapshot();
       last_good_step_ = step_;
+      time_[5] += std::chrono::duration<double>(clock::now() - t0).count();
     }
     try {
       step_once();
@@ -281,23 +292,38 @@ void Simulation::step(int64_t n) {
                std::to_string(step_ - 1) + ", above the guard limit " + std::to_string(guard_.max_node_speed) +
                " (LBIB_OPT_GUARD_MAX_NODE_SPEED): forces too large or membrane too stiff for the time step");
     if (guarded && step_ % guard_.interval == 0) {
+      const auto t0 = clock::now();
       const std::string why = check_guards();
       if (!why.empty()) unstable(why);
       last_good_step_ = step_;
       if (guard_.rollback) take_snapshot();
+      time_[5] += std::chrono::duration<double>(clock::now() - t0).count();
     }
   }
 }
 
 void Simulation::step_once() {
+  using clock = std::chrono::steady_clock;
+  auto t = clock::now();
+  auto lap = [&](int part) {
+    const auto now = clock::now();
+    time_[size_t(part)] += std::chrono::duration<double>(now - t).count();
+    t = now;
+  };
   const bool active = force_field_active();
   const ibm::Domain dom = domain();
   std::vector<std::pair<int32_t, Mesh*>> list;
+  std::vector<Mesh*> ptrs;
   list.reserve(meshes_.size());
-  for (auto& [id, m] : meshes_) list.emplace_back(id, &m);
+  for (auto& [id, m] : meshes_) {
+    list.emplace_back(id, &m);
+    ptrs.push_back(&m);
+  }
   const int64_t nm = int64_t(list.size());
   const int nthreads = fluid::resolve_threads(threads_);
   (void)nthreads;  // unused without OpenMP
+  bool walls = false;
+  for (int a = 0; a < 3; ++a) walls = walls || !dom.periodic[a];
   // 1. Node forces from the current positions, mesh by mesh in parallel, into each
   //    mesh's scratch buffer; every check happens before any state moves.
   std::vector<std::string> errors(list.size());
@@ -312,16 +338,23 @@ void Simulation::step_once() {
       else
         F = m.host;
       add_model_forces(m, F.data());
+      double zlo = std::numeric_limits<double>::infinity(), zhi = -zlo;
       for (int64_t i = 0; i < m.nodes(); ++i) {
         if (!finite3(&F[size_t(3 * i)]))
           fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite force at step ", step_);
         if (!finite3(&m.x[size_t(3 * i)]))
           fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite position at step ", step_);
+        zlo = std::min(zlo, m.x[size_t(3 * i + 2)]);
+        zhi = std::max(zhi, m.x[size_t(3 * i + 2)]);
       }
-      refuse_outside("left the fluid domain", id, m.x.data(), m.nodes(), LBIB_EUNSTABLE);
-      const int64_t bad = ibm::dispatch(stencil_, [&](auto tag) {
+      m.zlo = zlo;
+      m.zhi = zhi;
+      if (walls) refuse_outside("left the fluid domain", id, m.x.data(), m.nodes(), LBIB_EUNSTABLE);
+      // Inside the wall planes a node always has fluid support unless solids take it.
+      const int64_t bad = dom.solid ? ibm::dispatch(stencil_, [&](auto tag) {
         return ibm::first_unsupported<decltype(tag)::value>(dom, m.x.data(), m.nodes());
-      });
+      })
+                                    : -1;
       if (bad >= 0) {
         const double* p = &m.x[size_t(3 * bad)];
         fail(LBIB_EUNSTABLE, "mesh ", id, " node ", bad, " at (", p[0], ", ", p[1], ", ", p[2],
@@ -333,17 +366,15 @@ void Simulation::step_once() {
   }
   for (const auto& e : errors)
     if (!e.empty()) fail(LBIB_EUNSTABLE, e);
-  // 2. Spreading, eq. 6.5, on top of the body force and the host field (serial:
-  //    nodes of different meshes write to the same cells).
+  lap(1);
+  // 2. Spreading, eq. 6.5, on top of the body force and the host field.
   if (active) {
-    refresh_static_force();
-    for (const auto& [id, m] : list) {
-      (void)id;
-      ibm::dispatch(stencil_, [&](auto tag) {
-        ibm::spread<decltype(tag)::value>(dom, m->x.data(), m->scratch.data(), m->nodes(), force_.data());
-      });
-    }
+    if (nm > 0)
+      spread_meshes(dom, ptrs, nthreads);
+    else
+      refresh_static_force();
   }
+  lap(2);
   // 3. Collision with Guo forcing, streaming, boundaries.
   const double* F = active ? force_.data() : nullptr;
   const int64_t bad_cell = with_fluid([&](auto& fl) { return fl.step(relax_, F, body_.data(), threads_); });
@@ -353,32 +384,14 @@ void Simulation::step_once() {
          ": the simulation is unstable (tau - 1/2 too small for the velocities, or forces too large)");
   }
   last_body_ = body_;
+  lap(3);
   // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6), explicit
-  //       Euler (eq. 6.12); meshes in parallel (each writes only its own nodes).
-  double speed2 = 0.0;
-  with_fluid([&](const auto& fl) {
-#pragma omp parallel for schedule(dynamic) num_threads(nthreads) if (nm > 1) reduction(max : speed2)
-    for (int64_t k = 0; k < nm; ++k) {
-      Mesh& m = *list[size_t(k)].second;
-      std::swap(m.force, m.scratch);
-      m.v.resize(m.x.size());
-      auto velocity = [&](int64_t c, double u[3]) {
-        double rho;
-        fl.moments(c, F ? F + 3 * c : body_.data(), rho, u);
-      };
-      ibm::dispatch(stencil_, [&](auto tag) {
-        ibm::interpolate<decltype(tag)::value>(dom, m.x.data(), m.nodes(), velocity, m.v.data());
-      });
-      for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];
-      for (int64_t i = 0; i < m.nodes(); ++i) {
-        const double* v = &m.v[size_t(3 * i)];
-        speed2 = std::max(speed2, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-      }
-    }
-  });
+  //       Euler (eq. 6.12).
+  const double speed2 = nm > 0 ? interpolate_meshes(dom, ptrs, nthreads, F) : 0.0;
   max_node_speed_ = std::sqrt(speed2);
   ++step_;
   touch();
+  lap(4);
 }
 
 // ---- fields -------------------------------------------------------------------------
@@ -448,6 +461,7 @@ void Simulation::set_field(int field, const double* src, int64_t len) {
   }
   if (field == LBIB_FIELD_FORCE) {
     host_force_.assign(src, src + len);
+    force_incremental_ = false;
     with_fluid([&](const auto& fl) {
       for (int64_t c = 0; c < n; ++c)
         if (!fl.is_fluid(c)) host_force_[size_t(3 * c)] = host_force_[size_t(3 * c + 1)] = host_force_[size_t(3 * c + 2)] = 0.0;
@@ -524,6 +538,7 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri) {
     m.volume0 = m.membrane->reference_volume();
   }
   m.anchor = x;
+  m.order = spatial_order(x);
   m.v.assign(x.size(), 0.0);
   m.force.assign(x.size(), 0.0);
   m.x = std::move(x);
@@ -535,6 +550,7 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri) {
   if (!was_active && step_ == 0) refresh_static_force();
   if (!was_active && step_ > 0) {
     // Keep the output semantics "force of the last step": uniform body force until the next step.
+    force_incremental_ = false;
     force_.assign(size_t(3 * grid_.cells()), 0.0);
     with_fluid([&](const auto& fl) {
       for (int64_t c = 0; c < grid_.cells(); ++c)
@@ -562,6 +578,7 @@ void Simulation::remove_mesh(int32_t id) {
   host_changed_state();
   mesh(id);
   meshes_.erase(id);
+  force_incremental_ = false;
   if (!force_field_active()) force_.clear();
   touch();
 }

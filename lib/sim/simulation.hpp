@@ -34,6 +34,8 @@ struct Mesh {
   // are kept whatever the model; they act only under SKALAK / NEO_HOOKEAN.
   std::unique_ptr<membrane::Membrane> membrane;
   double volume0 = 0.0;  // volume when added (drift reports)
+  double zlo = 0.0, zhi = 0.0;  // z extent of the nodes in the step in progress
+  std::vector<int32_t> order;   // nodes in the order the coupling visits them (lib/sim/coupling.cpp)
 
   int64_t nodes() const { return static_cast<int64_t>(x.size() / 3); }
   int64_t triangles() const { return static_cast<int64_t>(tri.size() / 3); }
@@ -48,6 +50,9 @@ struct GuardLimits {
   double max_node_speed = 0.2;
   double max_stretch = 4.0;
 };
+
+// A cache-friendly visiting order of nodes at positions x (3 per node).
+std::vector<int32_t> spatial_order(const std::vector<double>& x);
 
 class Simulation {
  public:
@@ -138,6 +143,12 @@ class Simulation {
   void refresh_static_force();
   void add_model_forces(const Mesh& m, double* F) const;
   void step_once();
+  // IBM coupling of the step (lib/sim/coupling.cpp): spreading of every mesh's
+  // scratch forces into force_ by z-plane ranges, one per thread; the velocity of
+  // the cells spreading wrote; interpolation and the node update (returns the
+  // largest squared node speed).
+  void spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads);
+  double interpolate_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads, const double* F);
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;
@@ -158,6 +169,16 @@ class Simulation {
   int64_t step_ = 0;
   uint64_t generation_ = 1;
   std::map<int, std::vector<double>> views_;
+  // Coupling state: marks of the rows spread into (stamp_ of the last step), the
+  // velocity on them, and whether force_ is the static field plus the last step's
+  // spreading on the marked rows only (then the next step resets only those).
+  std::vector<uint32_t> row_mark_;
+  uint32_t stamp_ = 0;
+  std::vector<double> ucache_;
+  bool force_incremental_ = false;
+  // Wall-clock seconds per part of the step, summed over all steps
+  // (LBIB_REPORT_TIME_*): step, forces, spreading, fluid, interpolation, guards.
+  std::array<double, 6> time_{};
   bool vtk_float64_ = false;
   bool vtk_compress_ = true;
 

@@ -717,3 +717,87 @@ TEST(Coupling, DispatchPicksStencil) {
 }
 
 }  // namespace
+
+namespace {
+
+// The parallel spreading of the simulation (spread_planes): each thread owns a
+// range of z planes and writes only their cells. Whatever the ranges and the order
+// they run in, every cell receives its terms in node order, so the field equals the
+// serial spread (eq. 6.5) bit for bit; every row written is marked.
+TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
+  std::vector<Box> boxes = open_boxes();
+  boxes.push_back(make_solid_box());
+  for (const Box& b : boxes) {
+    SCOPED_TRACE(b.label);
+    for_each_stencil([&](auto tag) {
+      constexpr Stencil S = decltype(tag)::value;
+      SCOPED_TRACE(name(S));
+      if (b.d.n[2] < Kernel<S>::width) return;  // the simulation spreads serially there
+      const Nodes nd = supported_only<S>(b, random_nodes(b, 200, 57));
+      const Field ref = spread_field<S>(b, nd);
+      const int64_t nz = b.d.n[2], rows = b.d.n[1] * nz, n = b.cells();
+      const std::vector<std::vector<int64_t>> splits = {{0, nz}, {0, nz / 2, nz}, {0, 1, nz / 3 + 1, nz - 1, nz}};
+      for (const auto& cut : splits) {
+        std::vector<double> f(static_cast<size_t>(3 * n), 0.0);
+        std::vector<uint32_t> marks(static_cast<size_t>(rows), 0);
+        const lbib::ibm::Marks mk{marks.data(), 7};
+        for (size_t r = cut.size() - 1; r-- > 0;)  // ranges in reverse order
+          lbib::ibm::spread_planes<S>(b.d, nd.x.data(), nd.F.data(), nd.count(), nullptr, f.data(), cut[r],
+                                      cut[r + 1], mk);
+        int differ = 0, unmarked = 0;
+        for (int64_t c = 0; c < n; ++c)
+          for (int a = 0; a < 3; ++a) {
+            differ += f[static_cast<size_t>(3 * c + a)] != ref.at(c, a);
+            unmarked += f[static_cast<size_t>(3 * c + a)] != 0.0 && marks[static_cast<size_t>(c / b.d.n[0])] != 7;
+          }
+        EXPECT_EQ(differ, 0) << cut.size() - 1 << " ranges";
+        EXPECT_EQ(unmarked, 0);
+      }
+      // A visiting order changes only the order of the terms in a cell: round-off.
+      std::vector<int32_t> order(static_cast<size_t>(nd.count()));
+      for (size_t i = 0; i < order.size(); ++i) order[i] = int32_t(i);
+      std::mt19937 gen(5);
+      std::shuffle(order.begin(), order.end(), gen);
+      std::vector<double> f(static_cast<size_t>(3 * n), 0.0);
+      std::vector<uint32_t> marks(static_cast<size_t>(rows), 0);
+      lbib::ibm::spread_planes<S>(b.d, nd.x.data(), nd.F.data(), nd.count(), order.data(), f.data(), 0, 0,
+                                  lbib::ibm::Marks{marks.data(), 1});
+      double worst = 0.0, scale = 0.0;
+      for (int64_t c = 0; c < n; ++c)
+        for (int a = 0; a < 3; ++a) {
+          worst = std::max(worst, std::fabs(f[static_cast<size_t>(3 * c + a)] - ref.at(c, a)));
+          scale = std::max(scale, std::fabs(ref.at(c, a)));
+        }
+      EXPECT_LE(worst, 1e-14 * scale);
+    });
+  }
+}
+
+// Interpolation from a velocity array (the simulation's path) equals the callback
+// interpolation bit for bit, in any visiting order.
+TEST(Coupling, InterpolateFromFieldEqualsCallback) {
+  std::vector<Box> boxes = open_boxes();
+  boxes.push_back(make_solid_box());
+  for (const Box& b : boxes) {
+    SCOPED_TRACE(b.label);
+    std::mt19937_64 gen(91);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::vector<double> u(static_cast<size_t>(3 * b.cells()));
+    for (auto& v : u) v = g(gen);
+    for_each_stencil([&](auto tag) {
+      constexpr Stencil S = decltype(tag)::value;
+      SCOPED_TRACE(name(S));
+      const Nodes nd = supported_only<S>(b, random_nodes(b, 200, 58));
+      const std::vector<double> want = interpolate_field<S>(b, nd, u);
+      std::vector<int32_t> order(static_cast<size_t>(nd.count()));
+      for (size_t i = 0; i < order.size(); ++i) order[i] = int32_t(order.size() - 1 - i);
+      for (const int32_t* ord : {static_cast<const int32_t*>(nullptr), static_cast<const int32_t*>(order.data())}) {
+        std::vector<double> U(nd.x.size(), -999.0);
+        lbib::ibm::interpolate_field<S>(b.d, nd.x.data(), nd.count(), ord, u.data(), U.data());
+        EXPECT_EQ(U, want);
+      }
+    });
+  }
+}
+
+}  // namespace

@@ -295,3 +295,50 @@ TEST(FluidKernels, PopulationsAndParityAreTheState) {
 }
 
 }  // namespace
+
+namespace {
+
+// row_moments / macroscopic (the IBM's and the guards' vectorised moments) give
+// exactly moments(): same arithmetic, same order, whatever the parity, walls,
+// solids and the periodic row ends.
+template <class Real>
+void row_moments_match() {
+  for (const Scene& s : scenes()) {
+    for (int steps : {1, 2, 3}) {
+      Pair<Real> p(s, 77u + unsigned(steps));
+      const Relaxation r = relaxation(Collision::TRT, 0.7);
+      for (int k = 0; k < steps; ++k) {
+        p.step(r, 1);
+        if (::testing::Test::HasFatalFailure()) return;
+      }
+      const Grid& g = s.grid;
+      const int64_t n = g.cells();
+      const double* F = p.force.empty() ? nullptr : p.force.data();
+      std::vector<double> rho(static_cast<size_t>(n), -1.0), u(static_cast<size_t>(3 * n), -1.0);
+      p.opt.macroscopic(F, p.body, rho.data(), u.data(), 2);
+      std::vector<double> ur(static_cast<size_t>(3 * n), -1.0);
+      for (int64_t z = 0; z < g.nz; ++z)
+        for (int64_t y = 0; y < g.ny; ++y) {
+          const int64_t row = y + g.ny * z;
+          p.opt.row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, p.body, nullptr, &ur[size_t(3 * g.nx * row)]);
+        }
+      int mismatches = 0;
+      for (int64_t c = 0; c < n; ++c) {
+        double r0, u0[3];
+        p.opt.moments(c, F ? F + 3 * c : p.body, r0, u0);
+        if (!p.opt.is_fluid(c)) {
+          mismatches += rho[size_t(c)] != 0.0;  // macroscopic: solid cells are 0
+          continue;
+        }
+        mismatches += rho[size_t(c)] != r0;
+        for (int a = 0; a < 3; ++a) mismatches += (u[size_t(3 * c + a)] != u0[a]) + (ur[size_t(3 * c + a)] != u0[a]);
+      }
+      EXPECT_EQ(mismatches, 0) << s.name << ", " << steps << " steps";
+    }
+  }
+}
+
+TEST(FluidKernels, RowMomentsEqualCellMomentsDouble) { row_moments_match<double>(); }
+TEST(FluidKernels, RowMomentsEqualCellMomentsFloat) { row_moments_match<float>(); }
+
+}  // namespace

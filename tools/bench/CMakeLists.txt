@@ -9,3 +9,10 @@ target_link_libraries(lbib_bench_fluid PRIVATE lbib_core)
 # Membrane force per term and the fluid / IBM / membrane split of an RBC suspension (C ABI only).
 add_executable(lbib_bench_membrane bench_membrane.cpp)
 target_link_libraries(lbib_bench_membrane PRIVATE lbib lbib_warnings lbib_options)
+# The dense RBC suspension: fluid / IBM / membrane parts, per-node costs, cost growth, guards (C ABI,
+# plus the copy-bandwidth helper of bench_common.hpp, which needs lib/fluid's huge-page advice).
+add_executable(lbib_bench_suspension bench_suspension.cpp)
+target_link_libraries(lbib_bench_suspension PRIVATE lbib lbib_core lbib_warnings lbib_options)
+if(LBIB_OPENMP)
+  target_link_libraries(lbib_bench_suspension PRIVATE OpenMP::OpenMP_CXX)
+endif()

@@ -1,0 +1,135 @@
+// The coupling of many meshes in one step (lib/sim/coupling.cpp), through the C ABI:
+// the parallel spreading by plane ranges and the incremental reset of the force
+// field must give the same state as one thread and a full rebuild, bit for bit,
+// and the force field must hold exactly what went in (no stale spreading left).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "sim_fixture.hpp"
+
+namespace {
+
+using lbib_test::Sim;
+
+struct State {
+  std::vector<double> force, velocity, x;
+};
+
+// Eight RBCs in a 24 x 24 x 32 box, two of them across the periodic z faces and
+// the rest at every height (so that meshes straddle the plane ranges of 2 and 3
+// threads), Skalak membranes driven by a body force and a host force on one mesh.
+void build(Sim& s, bool z_walls) {
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI3));
+  const double body[3] = {2e-5, -1e-5, 0.5e-5};
+  LBIB_ASSERT_OK(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body));
+  if (z_walls) {
+    const double lid[3] = {0.02, 0.0, 0.0};
+    LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_WALL, nullptr));
+    LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, lid));
+  }
+  const double centres[8][3] = {{6.2, 6.1, z_walls ? 4.0 : 0.3}, {17.9, 6.4, z_walls ? 27.5 : 31.6},
+                                {6.3, 17.7, 8.2},                 {18.1, 18.2, 12.4},
+                                {11.8, 12.2, 15.9},               {5.9, 12.1, 20.3},
+                                {18.3, 11.7, 24.1},               {12.1, 5.8, 26.6}};
+  for (int k = 0; k < 8; ++k) {
+    int32_t id = 0;
+    LBIB_ASSERT_OK(lbib_mesh_add_rbc(s, centres[k], 4.5, 2, &id));
+    LBIB_ASSERT_OK(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_SKALAK));
+    LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_KS, 2e-3));
+    LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_KB, 2e-4));
+    LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_KV, 0.5));
+    if (k == 3) {
+      int64_t nv = 0;
+      LBIB_ASSERT_OK(lbib_mesh_get_size(s, id, &nv, nullptr));
+      std::vector<double> f(static_cast<size_t>(3 * nv));
+      for (size_t i = 0; i < f.size(); ++i) f[i] = 1e-5 * std::sin(0.7 * double(i));
+      LBIB_ASSERT_OK(lbib_mesh_set_forces(s, id, f.data(), 3 * nv));
+    }
+  }
+}
+
+State run(int threads, bool z_walls, bool rebuild_every_step, int steps) {
+  Sim s(24, 24, 32);
+  State st;
+  build(s, z_walls);
+  if (::testing::Test::HasFatalFailure()) return st;
+  EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads), LBIB_OK);
+  const double body[3] = {2e-5, -1e-5, 0.5e-5};
+  for (int k = 0; k < steps; ++k) {
+    // Setting the body force (to the same value) makes the next step rebuild the
+    // whole force field instead of resetting the rows spread into.
+    if (rebuild_every_step) {
+      EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), LBIB_OK);
+    }
+    EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+  }
+  double balance = 1.0;
+  EXPECT_EQ(lbib_sim_get_real(s, LBIB_REPORT_FORCE_BALANCE, &balance), LBIB_OK);
+  // Round-off of sums over the box (~1e-16 per term): a stale or missing spread
+  // term would show at the size of a node force over the total, ~1e-3.
+  EXPECT_LT(balance, 1e-12) << threads << " threads";
+  st.force = s.field(LBIB_FIELD_FORCE);
+  st.velocity = s.field(LBIB_FIELD_VELOCITY);
+  int32_t ids[8];
+  int64_t count = 0;
+  EXPECT_EQ(lbib_mesh_count(s, &count), LBIB_OK);
+  EXPECT_EQ(count, 8);
+  EXPECT_EQ(lbib_mesh_get_ids(s, ids, 8), LBIB_OK);
+  for (int64_t k = 0; k < count; ++k) {
+    int64_t nv = 0;
+    EXPECT_EQ(lbib_mesh_get_size(s, ids[k], &nv, nullptr), LBIB_OK);
+    std::vector<double> x(static_cast<size_t>(3 * nv));
+    EXPECT_EQ(lbib_mesh_copy_positions(s, ids[k], x.data(), 3 * nv), LBIB_OK);
+    st.x.insert(st.x.end(), x.begin(), x.end());
+  }
+  return st;
+}
+
+TEST(SuspensionCoupling, ThreadCountGivesBitIdenticalState) {
+  for (bool walls : {false, true}) {
+    const State one = run(1, walls, false, 25);
+    for (int threads : {2, 3}) {
+      const State many = run(threads, walls, false, 25);
+      EXPECT_EQ(one.force, many.force) << threads << " threads, walls " << walls;
+      EXPECT_EQ(one.velocity, many.velocity) << threads << " threads, walls " << walls;
+      EXPECT_EQ(one.x, many.x) << threads << " threads, walls " << walls;
+    }
+  }
+}
+
+TEST(SuspensionCoupling, IncrementalResetEqualsFullRebuild) {
+  for (bool walls : {false, true}) {
+    const State inc = run(2, walls, false, 25);
+    const State full = run(2, walls, true, 25);
+    EXPECT_EQ(inc.force, full.force) << "walls " << walls;
+    EXPECT_EQ(inc.x, full.x) << "walls " << walls;
+  }
+}
+
+// The step's clocks: every part non-negative, the parts within the whole, growing.
+TEST(SuspensionCoupling, StepClocksAddUp) {
+  Sim s(24, 24, 32);
+  build(s, false);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 5));
+  double before = 0;
+  LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP, &before));
+  EXPECT_EQ(before, 0.0);
+  LBIB_ASSERT_OK(lbib_sim_step(s, 10));
+  double t[6];
+  for (int k = 0; k < 6; ++k) LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP + k, &t[k]));
+  double parts = 0;
+  for (int k = 1; k < 6; ++k) {
+    EXPECT_GT(t[k], 0.0) << "part " << k;
+    parts += t[k];
+  }
+  EXPECT_LE(parts, t[0]);
+  EXPECT_GT(parts, 0.5 * t[0]);  // the parts are the step; what is left is loop overhead
+  LBIB_ASSERT_OK(lbib_sim_step(s, 1));
+  double after = 0;
+  LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP, &after));
+  EXPECT_GT(after, t[0]);
+}
+
+}  // namespace

@@ -1,0 +1,102 @@
+// Helpers shared by the benchmarks: clocks, the load average, and the machine's
+// streaming copy bandwidth measured in the same run (the roofline of a step).
+#pragma once
+
+#include <immintrin.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+
+#include "fluid/memory.hpp"
+
+namespace lbib::bench {
+
+inline double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// CPU seconds of the whole process (all threads).
+inline double cpu_now() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+inline double load_average() {
+  double l = -1.0;
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &l) != 1) l = -1.0;
+    std::fclose(f);
+  }
+  return l;
+}
+
+// Copy bandwidth (bytes read + written per second) over 2 x 256 MiB on huge pages
+// like the lattice (fluid/memory.hpp), with non-temporal stores: a plain copy also
+// reads every destination line before writing it (write-allocate), 3 transfers
+// counted as 2, while the AA step writes only lines it has just read. The streaming
+// copy is what the memory can really do with one read and one write stream.
+struct CopyBuffers {
+  static constexpr size_t n = size_t(32) << 20;  // doubles
+  double *a = nullptr, *b = nullptr;
+  CopyBuffers() {
+    for (double** p : {&a, &b}) {
+      *p = static_cast<double*>(std::aligned_alloc(size_t(2) << 20, n * sizeof(double)));
+      if (!*p) std::abort();
+      lbib::fluid::advise_huge_pages(*p, n * sizeof(double));
+    }
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; ++i) {
+      a[i] = double(i);
+      b[i] = 0.0;
+    }
+  }
+  ~CopyBuffers() {
+    std::free(a);
+    std::free(b);
+  }
+};
+
+inline double copy_once(int threads, bool streaming) {
+  static CopyBuffers buf;
+  const double* __restrict src = buf.a;
+  double* __restrict dst = buf.b;
+  const size_t n = CopyBuffers::n;
+  const double t0 = now();
+#pragma omp parallel num_threads(threads)
+  {
+    const int nt = omp_get_num_threads(), id = omp_get_thread_num();
+    const size_t chunk = (n / 8 + size_t(nt) - 1) / size_t(nt) * 8;  // multiples of 64 bytes
+    const size_t lo = std::min(n, chunk * size_t(id)), hi = std::min(n, lo + chunk);
+#if defined(__AVX512F__)
+    if (streaming) {
+      for (size_t i = lo; i < hi; i += 8) _mm512_stream_pd(dst + i, _mm512_load_pd(src + i));
+    } else {
+      for (size_t i = lo; i < hi; i += 8) _mm512_store_pd(dst + i, _mm512_load_pd(src + i));
+    }
+#else
+    (void)streaming;
+    for (size_t i = lo; i < hi; ++i) dst[i] = src[i];
+#endif
+  }
+#if defined(__AVX512F__)
+  _mm_sfence();
+#endif
+  const double t = now() - t0;
+  if (dst[n / 2] != src[n / 2]) std::printf("copy check failed\n");
+  return 2.0 * double(n) * sizeof(double) / t;
+}
+
+// Best of 5.
+inline double copy_bandwidth(int threads, bool streaming = true) {
+  double best = 0.0;
+  for (int rep = 0; rep < 5; ++rep) best = std::max(best, copy_once(threads, streaming));
+  return best;
+}
+
+enum class Geometry { Periodic, Walls, MovingLid, Sphere };
+}  // namespace lbib::bench
