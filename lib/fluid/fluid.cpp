@@ -398,8 +398,8 @@ inline void row_moments_unpack(std::integer_sequence<int, I...> seq, const Real*
 }  // namespace
 
 template <class Real>
-void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho,
-                              double* u) const {
+void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
+                              int64_t x_lo, int64_t x_hi) const {
   const auto& gr = grid_;
   const int64_t G = gr.ghost_cells(), nx = gr.nx;
   auto wrap = [](int64_t v, int64_t len, bool periodic) {
@@ -416,7 +416,9 @@ void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const doubl
   const bool ends = parity_ == 1 && periodic_[0];
   const int64_t r = y + gr.ny * z;
   for (int64_t k = run_begin_[size_t(r)]; k < run_begin_[size_t(r + 1)]; ++k) {
-    int64_t x0 = runs_[size_t(k)].x0, x1 = runs_[size_t(k)].x1;
+    int64_t x0 = std::max<int64_t>(runs_[size_t(k)].x0, x_lo), x1 = runs_[size_t(k)].x1;
+    if (x_hi >= 0) x1 = std::min(x1, x_hi);
+    if (x1 <= x0) continue;
     if (ends && x0 == 0) {
       row_end_moments(0, y, z, F, f0, rho, u);
       ++x0;

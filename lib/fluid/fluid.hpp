@@ -116,7 +116,9 @@ class Fluid {
   // or nullptr for f0 on every cell. Vectorised along the row with the slot mapping
   // resolved once per row, and the same arithmetic and order as moments(), so the
   // values are identical (the IBM's interpolation, the guards, the output fields).
-  void row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u) const;
+  // Only the cells [x_lo, x_hi) of the row if given (rho, u and F still indexed by x).
+  void row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
+                   int64_t x_lo = 0, int64_t x_hi = -1) const;
   // The same for the whole lattice (rho: 1 per cell, u: 3 per cell, each may be
   // nullptr; F: 3 per cell or nullptr); solid cells get ρ = 0 and u = 0.
   void macroscopic(const double* F, const double f0[3], double* rho, double* u, int threads) const;

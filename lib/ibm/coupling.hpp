@@ -40,9 +40,9 @@ bool node_stencil(const Domain& d, const double p[3], NodeStencil& out) {
   bool all_ok = true;
   for (int a = 0; a < 3; ++a) {
     const long i0 = K::first(p[a]);
+    K::weights(p[a], i0, wt[a]);
     for (int k = 0; k < W; ++k) {
       int64_t i = i0 + k;
-      wt[a][k] = K::phi(p[a] - static_cast<double>(i));
       if (d.periodic[a]) {
         i %= d.n[a];
         if (i < 0) i += d.n[a];
@@ -93,15 +93,17 @@ struct Separable {
 
 // Fills s and returns true, or returns false when a support index lies beyond a
 // wall or the domain has solids (node_stencil is needed there).
+// (Always inlined: as a call it was a tenth of a suspension step, and inlined the
+// compiler keeps the weights in registers.)
 template <Stencil S>
-bool separable_stencil(const Domain& d, const double p[3], Separable<S>& s) {
+inline __attribute__((always_inline)) bool separable_stencil(const Domain& d, const double p[3], Separable<S>& s) {
   using K = Kernel<S>;
   constexpr int W = K::width;
   if (d.solid) return false;
   for (int a = 0; a < 3; ++a) {
     const long i0 = K::first(p[a]);
     const int64_t n = d.n[a];
-    for (int k = 0; k < W; ++k) s.w[a][k] = K::phi(p[a] - static_cast<double>(i0 + k));
+    K::weights(p[a], i0, s.w[a]);
     if (d.periodic[a]) {
       // One division at most per axis (positions are never wrapped, so i0 may lie
       // far outside), then the support's indices wrap by one subtraction.
@@ -121,36 +123,6 @@ bool separable_stencil(const Domain& d, const double p[3], Separable<S>& s) {
   return true;
 }
 
-// Software prefetch of the support rows of the node at p in a field of 3 doubles per
-// cell (the force field or the velocity): the fields are far larger than the caches
-// and a node's W² rows are scattered, so without it every node waits on memory.
-// Called for the node a few places ahead in the visiting order.
-template <Stencil S>
-inline void prefetch_support(const Domain& d, const double* p, const double* field) {
-  using K = Kernel<S>;
-  constexpr int W = K::width;
-  int64_t i[3];
-  for (int a = 0; a < 3; ++a) {
-    i[a] = K::first(p[a]);
-    if (i[a] < 0 || i[a] >= d.n[a]) {
-      if (!d.periodic[a]) return;
-      i[a] %= d.n[a];
-      if (i[a] < 0) i[a] += d.n[a];
-    }
-  }
-  for (int kz = 0; kz < W; ++kz) {
-    const int64_t z = i[2] + kz >= d.n[2] ? i[2] + kz - d.n[2] : i[2] + kz;
-    if (z >= d.n[2]) continue;
-    for (int ky = 0; ky < W; ++ky) {
-      const int64_t y = i[1] + ky >= d.n[1] ? i[1] + ky - d.n[1] : i[1] + ky;
-      if (y >= d.n[1]) continue;
-      const double* row = field + 3 * (i[0] + d.n[0] * (y + d.n[1] * z));
-      __builtin_prefetch(row, 1, 3);
-      __builtin_prefetch(row + 3 * W - 1, 1, 3);
-    }
-  }
-}
-
 // Prefetch of a node array (3 doubles per node) that is about to be visited in a
 // scattered order: read in the visiting order its lines would each miss on their
 // own, one after another; fetched as one stream they arrive together.
@@ -158,22 +130,39 @@ inline void prefetch_nodes(const double* a, int64_t n) {
   for (int64_t k = 0; k < 3 * n; k += 8) __builtin_prefetch(a + k, 0, 3);
 }
 
-// How many nodes ahead prefetch_support runs.
-inline constexpr int64_t kPrefetchAhead = 6;
-
-// Marks of the rows (y + ny·z) that spreading wrote into (and whose cells
-// interpolation will read): equal to `stamp` when written this step.
+// Marks of what spreading wrote into (and interpolation will read): per row
+// (y + ny·z) a stamp, equal to `stamp` when the row was written this step, and a
+// mask of the blocks of 2^shift cells along x written (bit b: cells
+// [b·2^shift, (b+1)·2^shift)); the first write of a step clears the old mask.
 struct Marks {
   uint32_t* row = nullptr;
+  uint64_t* bits = nullptr;
   uint32_t stamp = 0;
+  int shift = 3;
+  uint64_t bit(int64_t x) const { return uint64_t(1) << (x >> shift); }
+  void touch(int64_t row_index, uint64_t mask) const {
+    if (row[row_index] != stamp) {
+      row[row_index] = stamp;
+      bits[row_index] = 0;
+    }
+    bits[row_index] |= mask;
+  }
 };
+
+// Smallest shift such that nx cells fit 64 blocks of 2^shift, and at least one
+// cache line of doubles per block.
+inline int block_shift(int64_t nx) {
+  int s = 3;
+  while ((int64_t(64) << s) < nx) ++s;
+  return s;
+}
 
 // eq. 6.5 restricted to the cells of the z planes [z0, z1) (all planes if z1 <= z0),
 // nodes taken in `order` (a permutation of 0..n-1, or nullptr for 0..n-1):
 // several threads, each owning a range of planes, spread the same node list without
 // sharing a cell, and every cell receives its terms in node order whatever the
-// ranges, so the result does not depend on the number of threads. Marks every row
-// written. Every node must be supported.
+// ranges, so the result does not depend on the number of threads. Marks every
+// block written. Every node must be supported.
 template <Stencil S>
 void spread_planes(const Domain& d, const double* x, const double* F, int64_t n, const int32_t* order,
                    double* field, int64_t z0, int64_t z1, const Marks& mk) {
@@ -197,10 +186,6 @@ void spread_planes(const Domain& d, const double* x, const double* F, int64_t n,
     const int64_t i = order ? order[k] : k;
     const double* p = x + 3 * i;
     const double* f = F + 3 * i;
-    if (k + kPrefetchAhead < n) {
-      const int64_t ia = order ? order[k + kPrefetchAhead] : k + kPrefetchAhead;
-      prefetch_support<S>(d, x + 3 * ia, field);
-    }
     if (!all) {
       // Cheap rejection of nodes whose support misses the planes of this range.
       const long iz0 = Kernel<S>::first(p[2]);
@@ -216,11 +201,13 @@ void spread_planes(const Domain& d, const double* x, const double* F, int64_t n,
       if (!any) continue;
     }
     if (separable_stencil<S>(d, p, s)) {
+      uint64_t xbits = 0;
+      for (int kx = 0; kx < W; ++kx) xbits |= mk.bit(s.i[0][kx]);
       for (int kz = 0; kz < W; ++kz) {
         if (!mine(s.i[2][kz])) continue;
         for (int ky = 0; ky < W; ++ky) {
           const int64_t row = s.i[1][ky] + d.n[1] * s.i[2][kz];
-          mk.row[row] = mk.stamp;
+          mk.touch(row, xbits);
           for (int kx = 0; kx < W; ++kx) add(s.i[0][kx] + nx * row, s.w[0][kx] * s.w[1][ky] * s.w[2][kz], f);
         }
       }
@@ -228,7 +215,7 @@ void spread_planes(const Domain& d, const double* x, const double* F, int64_t n,
       for (int k = 0; k < st.count; ++k)
         if (mine(st.cell[k] / nxy)) {
           add(st.cell[k], st.w[k], f);
-          mk.row[st.cell[k] / nx] = mk.stamp;
+          mk.touch(st.cell[k] / nx, mk.bit(st.cell[k] % nx));
         }
     }
   }
@@ -247,10 +234,6 @@ void interpolate_field(const Domain& d, const double* x, int64_t n, const int32_
   for (int64_t k = 0; k < n; ++k) {
     const int64_t i = order ? order[k] : k;
     const double* p = x + 3 * i;
-    if (k + kPrefetchAhead < n) {
-      const int64_t ia = order ? order[k + kPrefetchAhead] : k + kPrefetchAhead;
-      prefetch_support<S>(d, x + 3 * ia, u);
-    }
     double acc[3] = {0.0, 0.0, 0.0};
     if (separable_stencil<S>(d, p, s)) {
       for (int kz = 0; kz < W; ++kz)

@@ -36,7 +36,12 @@ inline double phi4c(double x) {
   return r < 2.0 ? 0.25 * (1.0 + std::cos(M_PI * x / 2.0)) : 0.0;
 }
 
-// Compile-time description of a kernel: support width and first support index.
+// Compile-time description of a kernel: support width, first support index, and
+// weights(p, i0, w): w[k] = φ(p − (i0 + k)) for the W support points of p at once.
+// All W distances share one fractional offset t, and with it one root or one
+// sine/cosine pair (the square roots of eqs. 6.8 and 6.10 are the same for the four
+// or three points, and φ4c's cosines at spacing π/2 are ±cos, ±sin of one angle):
+// W times fewer roots than W calls of phi(), equal to them to round-off.
 template <Stencil S>
 struct Kernel;
 
@@ -45,24 +50,52 @@ struct Kernel<Stencil::Phi2> {
   static constexpr int width = 2;
   static double phi(double x) { return phi2(x); }
   static long first(double p) { return static_cast<long>(std::floor(p)); }
+  static void weights(double p, long i0, double* w) {
+    const double t = p - static_cast<double>(i0);  // in [0, 1)
+    w[0] = 1.0 - t;
+    w[1] = t;
+  }
 };
 template <>
 struct Kernel<Stencil::Phi3> {
   static constexpr int width = 3;
   static double phi(double x) { return phi3(x); }
   static long first(double p) { return static_cast<long>(std::floor(p + 0.5)) - 1; }
+  static void weights(double p, long i0, double* w) {
+    const double t = p - static_cast<double>(i0 + 1);  // offset from the middle point, in [-1/2, 1/2)
+    const double s = std::sqrt(1.0 - 3.0 * t * t);
+    w[0] = (2.0 - 3.0 * t - s) / 6.0;
+    w[1] = (1.0 + s) / 3.0;
+    w[2] = (2.0 + 3.0 * t - s) / 6.0;
+  }
 };
 template <>
 struct Kernel<Stencil::Phi4> {
   static constexpr int width = 4;
   static double phi(double x) { return phi4(x); }
   static long first(double p) { return static_cast<long>(std::floor(p)) - 1; }
+  static void weights(double p, long i0, double* w) {
+    const double t = p - static_cast<double>(i0 + 1);  // in [0, 1)
+    const double s = std::sqrt(1.0 + 4.0 * t - 4.0 * t * t);
+    w[0] = (3.0 - 2.0 * t - s) / 8.0;
+    w[1] = (3.0 - 2.0 * t + s) / 8.0;
+    w[2] = (1.0 + 2.0 * t + s) / 8.0;
+    w[3] = (1.0 + 2.0 * t - s) / 8.0;
+  }
 };
 template <>
 struct Kernel<Stencil::Phi4c> {
   static constexpr int width = 4;
   static double phi(double x) { return phi4c(x); }
   static long first(double p) { return static_cast<long>(std::floor(p)) - 1; }
+  static void weights(double p, long i0, double* w) {
+    const double t = p - static_cast<double>(i0 + 1);  // in [0, 1)
+    const double c = std::cos(M_PI * t / 2.0), s = std::sin(M_PI * t / 2.0);
+    w[0] = 0.25 * (1.0 - s);
+    w[1] = 0.25 * (1.0 + c);
+    w[2] = 0.25 * (1.0 + s);
+    w[3] = 0.25 * (1.0 - c);
+  }
 };
 
 // Run-time value of a kernel (tests, charts).

@@ -10,12 +10,12 @@
 //   of its planes (no atomics, no private copies of the field), and every cell
 //   receives its terms in mesh and node order whatever the ranges, so the force
 //   field does not depend on the number of threads;
-// - the force field is not rebuilt every step: the rows the last step spread into
-//   are marked, and only they are reset to the static field (body force + host
+// - the force field is not rebuilt every step: the row blocks (a cache line of
+//   cells or more) the last step spread into are marked, and only they are reset to the static field (body force + host
 //   field) before the next spreading (a full rebuild follows any outside change);
 // - interpolation needs u on the support cells only: u is computed once per step on
-//   the rows that hold a cell spread into (vectorised along the row: cheaper than
-//   picking the marked cells one by one), and the nodes gather it.
+//   the marked blocks (vectorised along the row: cheaper than picking the cells
+//   one by one), and the nodes gather it.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -43,6 +43,19 @@ bool reaches(double zlo, double zhi, int64_t a, int64_t e, int64_t nz, bool peri
   return (s < e && nz - 1 >= a) || (0 < e && t - nz >= a);
 }
 
+// Calls fn(x0, x1) for each maximal run of set bits of a block mask (block b: cells
+// [b << shift, (b + 1) << shift), clipped to nx).
+template <class Fn>
+void for_each_block(uint64_t bits, int shift, int64_t nx, Fn&& fn) {
+  while (bits) {
+    const int b0 = __builtin_ctzll(bits);
+    const uint64_t from = bits >> b0;
+    const int len = ~from ? __builtin_ctzll(~from) : 64 - b0;
+    fn(int64_t(b0) << shift, std::min(nx, int64_t(b0 + len) << shift));
+    bits = b0 + len >= 64 ? 0 : bits & ~((((uint64_t(1) << len) - 1)) << b0);
+  }
+}
+
 }  // namespace
 
 // Nodes sorted by the lattice cell they were added in (z, then y, then x): the
@@ -66,6 +79,8 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
   const int64_t n = grid_.cells(), rows = grid_.ny * grid_.nz, nx = grid_.nx, nz = grid_.nz;
   if (int64_t(row_mark_.size()) != rows) {
     row_mark_.assign(size_t(rows), 0);
+    row_bits_.assign(size_t(rows), 0);
+    block_shift_ = ibm::block_shift(nx);
     // The nodes read and write these two fields at scattered rows: on 4 KiB pages
     // nearly every node's access misses the TLB (fluid/memory.hpp).
     std::vector<double>().swap(ucache_);
@@ -91,7 +106,7 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
     std::fill(row_mark_.begin(), row_mark_.end(), 0u);
     stamp_ = 1;
   }
-  const ibm::Marks mk{row_mark_.data(), stamp_};
+  const ibm::Marks mk{row_mark_.data(), row_bits_.data(), stamp_, block_shift_};
   // Plane ranges: one per thread while every stencil fits (a node's support then
   // holds each wrapped plane once).
   const int64_t ranges = nz >= 4 ? std::min<int64_t>(nthreads, nz) : 1;
@@ -109,9 +124,11 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
         double* f = force_.data() + 3 * row * nx;
         const double* h = host ? host + 3 * row * nx : nullptr;
         const uint8_t* solid = dom.solid ? dom.solid + row * nx : nullptr;
-        for (int64_t x = 0; x < nx; ++x)
-          for (int a = 0; a < 3; ++a)
-            f[3 * x + a] = solid && solid[x] ? 0.0 : body[a] + (h ? h[3 * x + a] : 0.0);
+        for_each_block(row_bits_[size_t(row)], block_shift_, nx, [&](int64_t x0, int64_t x1) {
+          for (int64_t x = x0; x < x1; ++x)
+            for (int a = 0; a < 3; ++a)
+              f[3 * x + a] = solid && solid[x] ? 0.0 : body[a] + (h ? h[3 * x + a] : 0.0);
+        });
       }
     }
     for (const Mesh* m : list) {
@@ -138,8 +155,10 @@ double Simulation::interpolate_meshes(const ibm::Domain& dom, const std::vector<
 #pragma omp for schedule(dynamic, 16)
       for (int64_t row = 0; row < rows; ++row) {
         if (row_mark_[size_t(row)] != stamp) continue;
-        fl.row_moments(row % grid_.ny, row / grid_.ny, F + 3 * row * nx, body_.data(), nullptr,
-                       &ucache_[size_t(3 * row * nx)]);
+        for_each_block(row_bits_[size_t(row)], block_shift_, nx, [&](int64_t x0, int64_t x1) {
+          fl.row_moments(row % grid_.ny, row / grid_.ny, F + 3 * row * nx, body_.data(), nullptr,
+                         &ucache_[size_t(3 * row * nx)], x0, x1);
+        });
       }
       // Nodes gather it; each mesh writes only its own nodes.
 #pragma omp for schedule(dynamic)

@@ -1,6 +1,7 @@
 // Stability guards, the rollback snapshot and the self-report of a Simulation.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -61,11 +62,21 @@ void parallel_copy(std::vector<T>& dst, const std::vector<T>& src, int threads) 
     fluid::advise_huge_pages(dst.data(), src.size() * sizeof(T));
   }
   dst.resize(src.size());
-  const int64_t n = int64_t(src.size()), chunk = 1 << 16;
+  const int64_t n = int64_t(src.size());
   const int nthreads = fluid::resolve_threads(threads);
   (void)nthreads;
-#pragma omp parallel for schedule(static) num_threads(nthreads) if (n >= 4 * chunk)
-  for (int64_t b = 0; b < n; b += chunk) std::copy(src.begin() + b, src.begin() + std::min(n, b + chunk), dst.begin() + b);
+  // One contiguous piece per thread: large copies go through memcpy's non-temporal
+  // path (no read of the destination lines before writing them).
+#pragma omp parallel num_threads(nthreads) if (n >= (int64_t(1) << 18))
+  {
+#ifdef _OPENMP
+    const int64_t nt = omp_get_num_threads(), id = omp_get_thread_num();
+#else
+    const int64_t nt = 1, id = 0;
+#endif
+    const int64_t lo = n * id / nt, hi = n * (id + 1) / nt;
+    if (hi > lo) std::memcpy(dst.data() + lo, src.data() + lo, size_t(hi - lo) * sizeof(T));
+  }
 }
 
 }  // namespace
@@ -147,16 +158,29 @@ std::string Simulation::check_guards() const {
 #pragma omp parallel num_threads(nthreads) reduction(min : first) if (n >= 16384)
     {
       std::vector<double> rho(static_cast<size_t>(nx)), u(static_cast<size_t>(3 * nx));
-#pragma omp for schedule(static)
+      const double dmin = guard_.density_min, dmax = guard_.density_max, m2 = guard_.max_mach * guard_.max_mach;
+      const bool solids = fl.fluid_cells() != n;
+      // Dynamic: a static split waits for whichever core another process is using.
+#pragma omp for schedule(dynamic, 16)
       for (int64_t r = 0; r < rows; ++r) {
-        std::fill(rho.begin(), rho.end(), 1.0);  // solid cells pass
-        std::fill(u.begin(), u.end(), 0.0);
+        if (solids) {  // solid cells pass
+          std::fill(rho.begin(), rho.end(), 1.0);
+          std::fill(u.begin(), u.end(), 0.0);
+        }
         fl.row_moments(r % gr.ny, r / gr.ny, F ? F + 3 * r * nx : nullptr, last_body_.data(), rho.data(), u.data());
+        // Branch-free and without a root (3|u|² against Mach²), so that it vectorises;
+        // the first bad cell is looked for only in a row that has one. NaN fails.
+        int bad_row = 0;
         for (int64_t x = 0; x < nx; ++x) {
           const double* v = &u[size_t(3 * x)];
-          const double mach = std::sqrt(3.0 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
-          const double d = rho[size_t(x)];
-          if (!(d >= guard_.density_min && d <= guard_.density_max) || !(mach <= guard_.max_mach)) {
+          const double d = rho[size_t(x)], q = 3.0 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+          bad_row |= int(!((d >= dmin) & (d <= dmax) & (q <= m2)));
+        }
+        if (!bad_row) continue;
+        for (int64_t x = 0; x < nx; ++x) {
+          const double* v = &u[size_t(3 * x)];
+          const double d = rho[size_t(x)], q = 3.0 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+          if (!((d >= dmin) & (d <= dmax) & (q <= m2))) {
             first = std::min(first, r * nx + x);
             break;
           }

@@ -169,10 +169,12 @@ class Simulation {
   int64_t step_ = 0;
   uint64_t generation_ = 1;
   std::map<int, std::vector<double>> views_;
-  // Coupling state: marks of the rows spread into (stamp_ of the last step), the
-  // velocity on them, and whether force_ is the static field plus the last step's
-  // spreading on the marked rows only (then the next step resets only those).
+  // Coupling state: marks of the row blocks spread into (stamp_ of the last step),
+  // the velocity on them, and whether force_ is the static field plus the last
+  // step's spreading on the marked blocks only (then the next step resets only those).
   std::vector<uint32_t> row_mark_;
+  std::vector<uint64_t> row_bits_;  // blocks of 2^block_shift_ cells written, per row
+  int block_shift_ = 3;
   uint32_t stamp_ = 0;
   std::vector<double> ucache_;
   bool force_incremental_ = false;

@@ -740,7 +740,9 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
       for (const auto& cut : splits) {
         std::vector<double> f(static_cast<size_t>(3 * n), 0.0);
         std::vector<uint32_t> marks(static_cast<size_t>(rows), 0);
-        const lbib::ibm::Marks mk{marks.data(), 7};
+        std::vector<uint64_t> bits(static_cast<size_t>(rows), ~uint64_t(0));  // stale masks are cleared
+        const int shift = lbib::ibm::block_shift(b.d.n[0]);
+        const lbib::ibm::Marks mk{marks.data(), bits.data(), 7, shift};
         for (size_t r = cut.size() - 1; r-- > 0;)  // ranges in reverse order
           lbib::ibm::spread_planes<S>(b.d, nd.x.data(), nd.F.data(), nd.count(), nullptr, f.data(), cut[r],
                                       cut[r + 1], mk);
@@ -748,7 +750,9 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
         for (int64_t c = 0; c < n; ++c)
           for (int a = 0; a < 3; ++a) {
             differ += f[static_cast<size_t>(3 * c + a)] != ref.at(c, a);
-            unmarked += f[static_cast<size_t>(3 * c + a)] != 0.0 && marks[static_cast<size_t>(c / b.d.n[0])] != 7;
+            const size_t row = static_cast<size_t>(c / b.d.n[0]);
+            const bool marked = marks[row] == 7 && ((bits[row] >> ((c % b.d.n[0]) >> shift)) & 1) != 0;
+            unmarked += f[static_cast<size_t>(3 * c + a)] != 0.0 && !marked;
           }
         EXPECT_EQ(differ, 0) << cut.size() - 1 << " ranges";
         EXPECT_EQ(unmarked, 0);
@@ -760,8 +764,9 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
       std::shuffle(order.begin(), order.end(), gen);
       std::vector<double> f(static_cast<size_t>(3 * n), 0.0);
       std::vector<uint32_t> marks(static_cast<size_t>(rows), 0);
+      std::vector<uint64_t> bits(static_cast<size_t>(rows), 0);
       lbib::ibm::spread_planes<S>(b.d, nd.x.data(), nd.F.data(), nd.count(), order.data(), f.data(), 0, 0,
-                                  lbib::ibm::Marks{marks.data(), 1});
+                                  lbib::ibm::Marks{marks.data(), bits.data(), 1, 3});
       double worst = 0.0, scale = 0.0;
       for (int64_t c = 0; c < n; ++c)
         for (int a = 0; a < 3; ++a) {

@@ -322,7 +322,23 @@ void row_moments_match() {
           const int64_t row = y + g.ny * z;
           p.opt.row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, p.body, nullptr, &ur[size_t(3 * g.nx * row)]);
         }
+      // A part of each row only: those cells, and nothing else, written.
+      std::vector<double> up(static_cast<size_t>(3 * n), -7.0);
+      const int64_t lo = g.nx / 3, hi = g.nx - g.nx / 4;
+      for (int64_t z = 0; z < g.nz; ++z)
+        for (int64_t y = 0; y < g.ny; ++y) {
+          const int64_t row = y + g.ny * z;
+          p.opt.row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, p.body, nullptr, &up[size_t(3 * g.nx * row)], lo,
+                            hi);
+        }
       int mismatches = 0;
+      for (int64_t c = 0; c < n; ++c) {
+        const int64_t x = c % g.nx;
+        for (int a = 0; a < 3; ++a) {
+          const double want = x >= lo && x < hi && p.opt.is_fluid(c) ? ur[size_t(3 * c + a)] : -7.0;
+          mismatches += up[size_t(3 * c + a)] != want;
+        }
+      }
       for (int64_t c = 0; c < n; ++c) {
         double r0, u0[3];
         p.opt.moments(c, F ? F + 3 * c : p.body, r0, u0);

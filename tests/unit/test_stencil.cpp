@@ -174,6 +174,37 @@ TEST(Stencil, RuntimeAndKernelAgree) {
   EXPECT_EQ(lbib::ibm::width(Stencil::Phi4c), 4);
 }
 
+// Kernel<S>::weights (one root or one sine/cosine per axis) against W calls of
+// phi(): the same values to a few ulps, for points all over a cell and far away,
+// and zero beyond the support.
+template <Stencil S>
+void weights_match_phi() {
+  using K = Kernel<S>;
+  double worst = 0.0;
+  for (int k = -3000; k <= 3000; ++k) {
+    for (double base : {0.0, 1e3, -7e2}) {
+      const double p = base + k * 7.3e-4;
+      const long i0 = K::first(p);
+      double w[K::width];
+      K::weights(p, i0, w);
+      for (int j = 0; j < K::width; ++j)
+        worst = std::max(worst, std::fabs(w[j] - K::phi(p - static_cast<double>(i0 + j))));
+      // The points just outside the support weigh nothing.
+      EXPECT_EQ(K::phi(p - static_cast<double>(i0 - 1)), 0.0);
+      EXPECT_EQ(K::phi(p - static_cast<double>(i0 + K::width)), 0.0);
+    }
+  }
+  // A few ulps of O(1) values (the positions far from 0 cost their own ulps in p − i).
+  EXPECT_LT(worst, 2e-13) << static_cast<int>(S);
+}
+
+TEST(Stencil, WeightsAtOnceMatchPhi) {
+  weights_match_phi<Stencil::Phi2>();
+  weights_match_phi<Stencil::Phi3>();
+  weights_match_phi<Stencil::Phi4>();
+  weights_match_phi<Stencil::Phi4c>();
+}
+
 // ---- Peskin conditions ---------------------------------------------------------
 
 // Σ_j φ(r - j) = 1 for all four. For phi4c this is exact too: the cosines of the
