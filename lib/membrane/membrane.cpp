@@ -3,14 +3,22 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <type_traits>
 #include <utility>
+
+#if defined(__AVX512F__) || defined(__AVX__) || defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "error.hpp"
 
-// Layout of the loops: triangles and edges are processed in blocks of kBlock. Each
-// block is gathered into small SoA arrays (positions relative to one origin), the
-// arithmetic runs as plain branch-free loops over the block (auto-vectorised), and
-// the per-element forces are scattered back to the vertices. No allocation per call.
+// Layout of the loops: elements are processed in blocks of kBlock. Each block is
+// gathered into small SoA rows, the arithmetic runs as plain branch-free loops over
+// the block (auto-vectorised), and per-element results are scattered back or
+// summed. energies() keeps the plain form (scalar gathers, one pass over triangles
+// and one over edges); add_forces, the hot path, has its own layout (two passes
+// over the triangles, none over the edges), described at its section below.
 
 namespace lbib::membrane {
 
@@ -54,54 +62,6 @@ void gather_triangles(const int32_t* tri, int64_t t0, int n, const double* x, co
     }
 }
 
-void scatter_triangles(const int32_t* tri, int64_t t0, int n, const double (*f)[kBlock],
-                       double* F) {
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < 3; ++j) {
-      double* v = F + 3 * sz(tri[3 * (t0 + i) + j]);
-      for (int k = 0; k < 3; ++k) v[k] += f[3 * j + k][i];
-    }
-}
-
-// Strain forces of one block: f[slot] -= dE/dx. With g1 = ∂E/∂e1, g2 = ∂E/∂e2,
-//   ∂trC/∂e1 = 2(H11 e1 + H12 e2), ∂trC/∂e2 = 2(H12 e1 + H22 e2),
-//   ∂detC/∂e1 = 2(c e1 − b e2)/detG0, ∂detC/∂e2 = 2(a e2 − b e1)/detG0,
-// (a, b, c = e1·e1, e1·e2, e2·e2), so g1 = α11 e1 + α12 e2, g2 = α12 e1 + α22 e2.
-template <class Law>
-void strain_block(const Law& law, int n, const double* __restrict h11, const double* __restrict h12,
-                  const double* __restrict h22, const double* __restrict inv_det,
-                  const double* __restrict area0, const double (*p)[kBlock], double (*f)[kBlock]) {
-  for (int i = 0; i < n; ++i) {
-    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
-    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
-    const double a = e1x * e1x + e1y * e1y + e1z * e1z;
-    const double b = e1x * e2x + e1y * e2y + e1z * e2z;
-    const double c = e2x * e2x + e2y * e2y + e2z * e2z;
-    const double trc = h11[i] * a + 2.0 * h12[i] * b + h22[i] * c;
-    const double detc = (a * c - b * b) * inv_det[i];
-    double w1, w2;
-    law.dw(trc, detc, w1, w2);
-    const double s = 2.0 * area0[i];
-    const double q = w2 * inv_det[i];
-    const double a11 = s * (w1 * h11[i] + q * c);
-    const double a12 = s * (w1 * h12[i] - q * b);
-    const double a22 = s * (w1 * h22[i] + q * a);
-    const double g1x = a11 * e1x + a12 * e2x, g1y = a11 * e1y + a12 * e2y,
-                 g1z = a11 * e1z + a12 * e2z;
-    const double g2x = a12 * e1x + a22 * e2x, g2y = a12 * e1y + a22 * e2y,
-                 g2z = a12 * e1z + a22 * e2z;
-    f[0][i] += g1x + g2x;
-    f[1][i] += g1y + g2y;
-    f[2][i] += g1z + g2z;
-    f[3][i] -= g1x;
-    f[4][i] -= g1y;
-    f[5][i] -= g1z;
-    f[6][i] -= g2x;
-    f[7][i] -= g2y;
-    f[8][i] -= g2z;
-  }
-}
-
 template <class Law>
 double strain_energy_block(const Law& law, int n, const double* h11, const double* h12,
                            const double* h22, const double* inv_det, const double* area0,
@@ -119,64 +79,12 @@ double strain_energy_block(const Law& law, int n, const double* h11, const doubl
   }
   return e;
 }
-
-// Volume (cv = −κV (V − V0)/V0 / 6) and area (ca = −κA (A − A0)/A0 / 2) forces:
-//   ∂V/∂p0 = (1/6) p1 × p2 (cyclic), ∂A/∂p0 = (1/2) n̂ × (p2 − p1) (cyclic).
-void volume_block(double cv, int n, const double (*p)[kBlock], double (*f)[kBlock]) {
-  for (int i = 0; i < n; ++i) {
-    const double ax = p[0][i], ay = p[1][i], az = p[2][i];
-    const double bx = p[3][i], by = p[4][i], bz = p[5][i];
-    const double cx = p[6][i], cy = p[7][i], cz = p[8][i];
-    f[0][i] += cv * (by * cz - bz * cy);
-    f[1][i] += cv * (bz * cx - bx * cz);
-    f[2][i] += cv * (bx * cy - by * cx);
-    f[3][i] += cv * (cy * az - cz * ay);
-    f[4][i] += cv * (cz * ax - cx * az);
-    f[5][i] += cv * (cx * ay - cy * ax);
-    f[6][i] += cv * (ay * bz - az * by);
-    f[7][i] += cv * (az * bx - ax * bz);
-    f[8][i] += cv * (ax * by - ay * bx);
-  }
-}
-
 // Square roots of a block in place, in a loop of their own: GCC does not vectorise
 // a loop that calls std::sqrt unless -fno-math-errno (it keeps a branch to set
 // errno), so the arithmetic around the roots lives in separate, vectorised loops.
 void block_sqrt(double* v, int n) {
   for (int i = 0; i < n; ++i) v[i] = std::sqrt(v[i]);
 }
-
-void area_block(double ca, int n, const double (*p)[kBlock], double (*f)[kBlock]) {
-  alignas(64) double nrm[kBlock];
-  for (int i = 0; i < n; ++i) {
-    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
-    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
-    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
-    nrm[i] = nx * nx + ny * ny + nz * nz;
-  }
-  block_sqrt(nrm, n);
-  for (int i = 0; i < n; ++i) {
-    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
-    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
-    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
-    const double s = ca / nrm[i];
-    const double ux = s * nx, uy = s * ny, uz = s * nz;  // ca n̂
-    // edges opposite to corners 0, 1, 2: p2 − p1, p0 − p2, p1 − p0
-    const double d0x = p[6][i] - p[3][i], d0y = p[7][i] - p[4][i], d0z = p[8][i] - p[5][i];
-    const double d1x = -e2x, d1y = -e2y, d1z = -e2z;
-    const double d2x = e1x, d2y = e1y, d2z = e1z;
-    f[0][i] += uy * d0z - uz * d0y;
-    f[1][i] += uz * d0x - ux * d0z;
-    f[2][i] += ux * d0y - uy * d0x;
-    f[3][i] += uy * d1z - uz * d1y;
-    f[4][i] += uz * d1x - ux * d1z;
-    f[5][i] += ux * d1y - uy * d1x;
-    f[6][i] += uy * d2z - uz * d2y;
-    f[7][i] += uz * d2x - ux * d2z;
-    f[8][i] += ux * d2y - uy * d2x;
-  }
-}
-
 // 6V and 2A of one block (positions relative to the common origin).
 void volume_area_block(int n, const double (*p)[kBlock], double& v6, double& a2) {
   alignas(64) double nrm[kBlock];
@@ -196,24 +104,6 @@ void volume_area_block(int n, const double (*p)[kBlock], double& v6, double& a2)
   v6 += sv;
   a2 += sa;
 }
-
-// Edge geometry of a block: q[0..2] = e = x_b − x_a, q[3..5] = u = x_c − x_a,
-// q[6..8] = w = x_d − x_a.
-void gather_edges(const int32_t* ea, const int32_t* eb, const int32_t* ec, const int32_t* ed,
-                  int64_t e0, int n, const double* x, double (*q)[kBlock]) {
-  for (int i = 0; i < n; ++i) {
-    const double* a = x + 3 * sz(ea[e0 + i]);
-    const double* b = x + 3 * sz(eb[e0 + i]);
-    const double* c = x + 3 * sz(ec[e0 + i]);
-    const double* d = x + 3 * sz(ed[e0 + i]);
-    for (int k = 0; k < 3; ++k) {
-      q[k][i] = b[k] - a[k];
-      q[3 + k][i] = c[k] - a[k];
-      q[6 + k][i] = d[k] - a[k];
-    }
-  }
-}
-
 // The two outward normals of an edge's triangles (see the header).
 inline void hinge_normals(const double* e, const double* u, const double* w, double* N1,
                           double* N2) {
@@ -246,52 +136,498 @@ inline void dihedral(const double* e, const double* u, const double* w, double& 
               cs, sn);
 }
 
-// Bending forces of a block, F = −κB sin(θ − θ0) ∂θ/∂x with
-//   ∂θ/∂x_c = −L N1/|N1|²,   ∂θ/∂x_d = −L N2/|N2|²,
-//   ∂θ/∂x_a = −[(u·e − L²)/L · N1/|N1|² + (w·e − L²)/L · N2/|N2|²],
-//   ∂θ/∂x_b = +[(u·e)/L · N1/|N1|² + (w·e)/L · N2/|N2|²]
-// (Bridson et al. 2003, in this file's orientation). f[0..2] a, [3..5] b, [6..8] c,
-// [9..11] d.
-void bending_block(double kb, int n, const double* __restrict cos0, const double* __restrict sin0,
-                   const double (*q)[kBlock], double (*f)[kBlock]) {
-  alignas(64) double len[kBlock], rr[kBlock];
-  for (int i = 0; i < n; ++i) {
-    const double e[3] = {q[0][i], q[1][i], q[2][i]};
-    const double u[3] = {q[3][i], q[4][i], q[5][i]};
-    const double w[3] = {q[6][i], q[7][i], q[8][i]};
-    double N1[3], N2[3];
-    hinge_normals(e, u, w, N1, N2);
-    len[i] = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-    rr[i] = (N1[0] * N1[0] + N1[1] * N1[1] + N1[2] * N1[2]) *
-            (N2[0] * N2[0] + N2[1] * N2[1] + N2[2] * N2[2]);
+// ------------------------------------------------------------------ add_forces
+//
+// Two passes over the triangles, in blocks of kBlock, and none over the edges;
+// nothing is allocated once the per-thread scratch has grown to the mesh:
+//   1. prep (only with κB, κV or κA): gather the corners; per triangle q = 1/|N| and
+//      the unit normal n̂ into the scratch, and the 8-lane partial sums of 6V and 2A,
+//      after which cv and ca are known;
+//   2. forces: gather the corners again (cheaper than caching them); the bending
+//      coefficients of the block's hinges (bend_block), then the corner forces of
+//      every term in one loop (TriBlock), scattered once into a 4-per-vertex
+//      accumulator; F += accumulator at the end.
+// Bending without an edge pass. The bending force of an edge points along the
+// normals of its two triangles; the part along N_t needs only t's own corners and
+// s = κB sin(θ − θ0), and s needs the neighbour's unit normal n̂'. So each triangle
+// evaluates the hinge of each of its three edges (every hinge twice, once from
+// each side, the same s to round-off: both sides read the same n̂ bits from the
+// prep) and applies its own half. With the triangle's traversal F → T of the edge,
+// opposite corner O, E = x_T − x_F, L = |E| and the corner dots
+// δ_F = (x_T − x_F)·(x_O − x_F), δ_T = (x_F − x_T)·(x_O − x_T) (δ_F + δ_T = L²),
+//   cos θ = n̂·n̂',  sin θ = (n̂ × n̂')·E/L,  s = κB (sin θ cos θ0 − cos θ sin θ0),
+//   f_F += −(s/L) δ_T N/|N|²,  f_T += −(s/L) δ_F N/|N|²,  f_O += (s/L) L² N/|N|²,
+// which is −s ∂θ/∂x restricted to this triangle's normal, whichever of T1, T2 of the
+// header the triangle is (∂θ/∂x_c = −L N1/|N1|², ∂θ/∂x_d = −L N2/|N2|²,
+// ∂θ/∂x_a = −[(u·e − L²) N1/(L|N1|²) + (w·e − L²) N2/(L|N2|²)],
+// ∂θ/∂x_b = (u·e) N1/(L|N1|²) + (w·e) N2/(L|N2|²): Bridson et al. 2003 in this
+// file's orientation; in the T1 frame u·e = δ_F, L² − u·e = δ_T). Compared with a
+// pass over the edges this drops the gather of 4 vertices and the scatter of 12
+// coordinates per edge for a gather of the 3 neighbours' n̂ per triangle.
+//
+// Vectorisation (GCC 12, -O3 -march=native, checked with -fopt-info-vec): every
+// arithmetic loop over a block (prep_normsq, prep_block, edge_lengths_sq,
+// bend_block, TriBlock, accumulate) is branch-free on SoA rows with __restrict
+// pointers and is vectorised with 64-byte vectors. Square roots get a step of
+// their own (sqrt_row, intrinsics): GCC does not vectorise std::sqrt without
+// -fno-math-errno, a scalar root costs ~8× a vector one on the test machine, and
+// the intrinsics return the same correctly rounded roots. The moves (gathers and
+// scatters) are explicit AVX-512 code, see below. V and A are summed in fixed
+// 8-lane partial sums and every accumulation runs in a fixed order: each call gives
+// the same bits, whatever the thread (each has its own scratch).
+
+constexpr int kLanes = 8;
+static_assert(kBlock % kLanes == 0, "blocks hold whole lanes");
+
+// Square roots of v[0, n) in place; v is 64-byte aligned.
+inline void sqrt_row(double* v, int n) {
+  int i = 0;
+#if defined(__AVX512F__)
+  // the zero-masked form: GCC 12's _mm512_sqrt_pd trips -Wmaybe-uninitialized
+  for (; i + 8 <= n; i += 8)
+    _mm512_store_pd(v + i,
+                    _mm512_maskz_sqrt_pd(static_cast<__mmask8>(0xff), _mm512_load_pd(v + i)));
+#elif defined(__AVX__)
+  for (; i + 4 <= n; i += 4) _mm256_store_pd(v + i, _mm256_sqrt_pd(_mm256_load_pd(v + i)));
+#elif defined(__SSE2__)
+  for (; i + 2 <= n; i += 2) _mm_store_pd(v + i, _mm_sqrt_pd(_mm_load_pd(v + i)));
+#endif
+  for (; i < n; ++i) v[i] = std::sqrt(v[i]);
+}
+
+// acc[l] += Σ v[i] over i ≡ l (mod kLanes); v is padded with zeros to whole lanes.
+inline void accumulate(double* __restrict acc, double* __restrict v, int n) {
+  const int m = (n + kLanes - 1) / kLanes * kLanes;
+  for (int i = n; i < m; ++i) v[i] = 0.0;
+  for (int i0 = 0; i0 < m; i0 += kLanes)
+    for (int l = 0; l < kLanes; ++l) acc[l] += v[i0 + l];
+}
+inline double lane_sum(const double* acc) {
+  double s = 0.0;
+  for (int l = 0; l < kLanes; ++l) s += acc[l];
+  return s;
+}
+
+// ---- gathers and scatters of xyz triples
+//
+// add_forces is bound by these moves more than by its arithmetic. With AVX-512 (F
+// and VL) a group of 8 triangles loads each corner's (x, y, z) as one 256-bit load
+// with the fourth lane masked off (no read past the array) and transposes them in
+// registers into the SoA rows (vpermt2pd); the scatter transposes back and adds
+// into a per-thread accumulator of 4 doubles per vertex with plain aligned 256-bit
+// read-add-writes, so that a vertex updated again by the next triangles is
+// forwarded from the store buffer. On the AMD Zen 5 test machine scalar loads and
+// read-add-writes were 2.3× and 1.6× slower than these, GCC's own vectorisation
+// of the gather (vgatherdpd) 2.7× slower, and a masked 3-wide store into F, which
+// is not forwarded, 2× slower than scalar. The rest of a block (fewer than 8
+// triangles), and every block without AVX-512, takes the scalar loops. Either path
+// adds into each vertex in a fixed order; the two orders differ (round-off only).
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// rows[0..2][0..8) = (x, y, z) of the 8 points base + stride·idx[l·is], l = 0..7
+inline void gather8(const double* base, int64_t stride, const int32_t* idx, int is, double* rx,
+                    double* ry, double* rz) {
+  const __mmask8 m = 0x7;
+  auto ld = [&](int l) { return _mm256_maskz_loadu_pd(m, base + stride * idx[l * is]); };
+  // (zero-masked insert/extract: GCC 12's plain forms trip -Wmaybe-uninitialized)
+  auto pair = [&](int l) {
+    return _mm512_maskz_insertf64x4(0xff, _mm512_castpd256_pd512(ld(l)), ld(l + 1), 1);
+  };
+  const __m512d a0 = pair(0), a1 = pair(2), a2 = pair(4), a3 = pair(6);
+  // a0 = x0 y0 z0 · x1 y1 z1 ·; b0 = x0 x1 x2 x3 y0 y1 y2 y3, b1 = z0 z1 z2 z3 · · · ·
+  const __m512i ixy = _mm512_set_epi64(13, 9, 5, 1, 12, 8, 4, 0);
+  const __m512i iz = _mm512_set_epi64(15, 11, 7, 3, 14, 10, 6, 2);
+  const __m512d b0 = _mm512_permutex2var_pd(a0, ixy, a1), b1 = _mm512_permutex2var_pd(a0, iz, a1);
+  const __m512d b2 = _mm512_permutex2var_pd(a2, ixy, a3), b3 = _mm512_permutex2var_pd(a2, iz, a3);
+  const __m512i lo = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0);
+  const __m512i hi = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+  _mm512_store_pd(rx, _mm512_permutex2var_pd(b0, lo, b2));
+  _mm512_store_pd(ry, _mm512_permutex2var_pd(b0, hi, b2));
+  _mm512_store_pd(rz, _mm512_permutex2var_pd(b1, lo, b3));
+}
+
+// The 8 points of rows (x, y, z) as 4 registers of two (x, y, z, z) quadruples.
+inline void interleave8(const double* rx, const double* ry, const double* rz, __m512d* d) {
+  const __m512d x = _mm512_load_pd(rx), y = _mm512_load_pd(ry), z = _mm512_load_pd(rz);
+  const __m512d c0 = _mm512_permutex2var_pd(x, _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0), y);
+  const __m512d c1 = _mm512_permutex2var_pd(x, _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4), y);
+  d[0] = _mm512_permutex2var_pd(c0, _mm512_set_epi64(9, 9, 3, 2, 8, 8, 1, 0), z);
+  d[1] = _mm512_permutex2var_pd(c0, _mm512_set_epi64(11, 11, 7, 6, 10, 10, 5, 4), z);
+  d[2] = _mm512_permutex2var_pd(c1, _mm512_set_epi64(13, 13, 3, 2, 12, 12, 1, 0), z);
+  d[3] = _mm512_permutex2var_pd(c1, _mm512_set_epi64(15, 15, 7, 6, 14, 14, 5, 4), z);
+}
+
+// acc4[4 idx[l·is] + k] += row_k[l] (k < 3; lane 3 of acc4 collects junk)
+inline void scatter8(double* acc4, const int32_t* idx, int is, const double* rx, const double* ry,
+                     const double* rz) {
+  __m512d d[4];
+  interleave8(rx, ry, rz, d);
+  for (int h = 0; h < 4; ++h) {
+    double* a = acc4 + 4 * static_cast<int64_t>(idx[2 * h * is]);
+    double* b = acc4 + 4 * static_cast<int64_t>(idx[(2 * h + 1) * is]);
+    _mm256_store_pd(a,
+                    _mm256_add_pd(_mm256_load_pd(a), _mm512_maskz_extractf64x4_pd(0xf, d[h], 0)));
+    _mm256_store_pd(b,
+                    _mm256_add_pd(_mm256_load_pd(b), _mm512_maskz_extractf64x4_pd(0xf, d[h], 1)));
   }
-  block_sqrt(len, n);
-  block_sqrt(rr, n);
+}
+
+// out4[4 (t0 + l) + k] = row_k[l] for l = 0..7 (k < 3; lane 3 junk)
+inline void store8(double* out4, const double* rx, const double* ry, const double* rz) {
+  __m512d d[4];
+  interleave8(rx, ry, rz, d);
+  for (int h = 0; h < 4; ++h) _mm512_store_pd(out4 + 8 * h, d[h]);
+}
+#endif
+
+// Corners of the block's triangles: p[3 j + k][i] = x_k of corner j of t0 + i.
+void gather_corners(const int32_t* tri, int64_t t0, int n, const double* x,
+                    double (*__restrict p)[kBlock]) {
+  int i = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  for (; i + 8 <= n; i += 8)
+    for (int j = 0; j < 3; ++j)
+      gather8(x, 3, tri + 3 * (t0 + i) + j, 3, &p[3 * j][i], &p[3 * j + 1][i], &p[3 * j + 2][i]);
+#endif
+  for (; i < n; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const double* v = x + 3 * sz(tri[3 * (t0 + i) + j]);
+      for (int k = 0; k < 3; ++k) p[3 * j + k][i] = v[k];
+    }
+}
+
+// acc4[4 v + k] += f[3 j + k][i] for corner j = v of the block's triangles.
+void scatter_corners(const int32_t* tri, int64_t t0, int n, const double (*__restrict f)[kBlock],
+                     double* __restrict acc4) {
+  int i = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  for (; i + 8 <= n; i += 8)
+    for (int j = 0; j < 3; ++j)
+      scatter8(acc4, tri + 3 * (t0 + i) + j, 3, &f[3 * j][i], &f[3 * j + 1][i], &f[3 * j + 2][i]);
+#endif
+  for (; i < n; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double* v = acc4 + 4 * sz(tri[3 * (t0 + i) + j]);
+      for (int k = 0; k < 3; ++k) v[k] += f[3 * j + k][i];
+    }
+}
+
+// Unit normals of the neighbours across the three local edges (nh4: 4 per triangle):
+// nb[3 k + c][i] = n̂_c of the triangle across local edge k of t0 + i.
+void gather_neighbour_normals(const int32_t* nbr, int64_t nt, int64_t t0, int n, const double* nh4,
+                              double (*__restrict nb)[kBlock]) {
+  for (int k = 0; k < 3; ++k) {
+    const int32_t* idx = nbr + sz(k * nt + t0);
+    int i = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    for (; i + 8 <= n; i += 8)
+      gather8(nh4, 4, idx + i, 1, &nb[3 * k][i], &nb[3 * k + 1][i], &nb[3 * k + 2][i]);
+#endif
+    for (; i < n; ++i)
+      for (int c = 0; c < 3; ++c) nb[3 * k + c][i] = nh4[4 * sz(idx[i]) + sz(c)];
+  }
+}
+
+// nh4[4 (t0 + i) + c] = nh[c][i] (block rows to 4 per triangle).
+void store_normals(int n, const double (*__restrict nh)[kBlock], double* __restrict nh4) {
+  int i = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  for (; i + 8 <= n; i += 8) store8(nh4 + 4 * i, &nh[0][i], &nh[1][i], &nh[2][i]);
+#endif
+  for (; i < n; ++i)
+    for (int c = 0; c < 3; ++c) nh4[4 * i + c] = nh[c][i];
+}
+
+// Prep of one block: |N|² first (nsq, rooted after), then q = 1/|N|, n̂ = N q,
+// vol[i] = 6 V_t = r0·(r1 × r2) with r = p − o, and area[i] = |N| = 2 A_t.
+void prep_normsq(int n, const double (*__restrict p)[kBlock], double* __restrict nsq) {
   for (int i = 0; i < n; ++i) {
-    const double e[3] = {q[0][i], q[1][i], q[2][i]};
-    const double u[3] = {q[3][i], q[4][i], q[5][i]};
-    const double w[3] = {q[6][i], q[7][i], q[8][i]};
-    double N1[3], N2[3], cs, sn;
-    hinge_normals(e, u, w, N1, N2);
-    const double L = len[i];
-    hinge_angle(e, N1, N2, L, rr[i], cs, sn);
-    const double n1sq = N1[0] * N1[0] + N1[1] * N1[1] + N1[2] * N1[2];
-    const double n2sq = N2[0] * N2[0] + N2[1] * N2[1] + N2[2] * N2[2];
-    const double s = kb * (sn * cos0[i] - cs * sin0[i]);  // κB sin(θ − θ0)
-    const double ue = u[0] * e[0] + u[1] * e[1] + u[2] * e[2];
-    const double we = w[0] * e[0] + w[1] * e[1] + w[2] * e[2];
-    const double r1 = s / (L * n1sq), r2 = s / (L * n2sq);
-    const double L2 = L * L;
-    const double ka1 = r1 * (ue - L2), ka2 = r2 * (we - L2);
-    const double kb1 = -r1 * ue, kb2 = -r2 * we;
-    const double kc1 = r1 * L2, kd2 = r2 * L2;
-    for (int k = 0; k < 3; ++k) {
-      f[k][i] = ka1 * N1[k] + ka2 * N2[k];
-      f[3 + k][i] = kb1 * N1[k] + kb2 * N2[k];
-      f[6 + k][i] = kc1 * N1[k];
-      f[9 + k][i] = kd2 * N2[k];
+    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
+    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
+    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    nsq[i] = nx * nx + ny * ny + nz * nz;
+  }
+}
+void prep_block(int n, const double (*__restrict p)[kBlock], const double* __restrict o,
+                const double* __restrict nrm, double* __restrict q, double (*__restrict nh)[kBlock],
+                double* __restrict vol, double* __restrict area) {
+  const double ox = o[0], oy = o[1], oz = o[2];
+  for (int i = 0; i < n; ++i) {
+    const double ax = p[0][i] - ox, ay = p[1][i] - oy, az = p[2][i] - oz;
+    const double bx = p[3][i] - ox, by = p[4][i] - oy, bz = p[5][i] - oz;
+    const double cx = p[6][i] - ox, cy = p[7][i] - oy, cz = p[8][i] - oz;
+    vol[i] = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx);
+    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
+    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
+    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    const double r = 1.0 / nrm[i];
+    q[i] = r;
+    nh[0][i] = nx * r;
+    nh[1][i] = ny * r;
+    nh[2][i] = nz * r;
+    area[i] = nrm[i];
+  }
+}
+
+// |E_k|² of the three local edges of each triangle of a block (rooted after):
+// E_0 = p1 − p0, E_1 = p2 − p1, E_2 = p0 − p2.
+void edge_lengths_sq(int n, const double (*__restrict p)[kBlock], double (*__restrict l)[kBlock]) {
+  for (int i = 0; i < n; ++i) {
+    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
+    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
+    const double dx = e2x - e1x, dy = e2y - e1y, dz = e2z - e1z;
+    l[0][i] = e1x * e1x + e1y * e1y + e1z * e1z;
+    l[1][i] = dx * dx + dy * dy + dz * dz;
+    l[2][i] = e2x * e2x + e2y * e2y + e2z * e2z;
+  }
+}
+
+struct NoLaw {};  // strain off
+
+// Bending coefficients of one block (see above): β_j q², the factor of N in the
+// bending force of corner j, for the hinges of the three local edges (F = corner
+// k, T = k + 1, O = k + 2) from n̂ of the prep (the same bits the neighbour
+// sees), the neighbours' n̂ (nb), L_k (len) and the reference angles c0, s0 (rows
+// of stride cs0). A loop of its own: fused into TriBlock, the body ran out of the
+// 32 vector registers (35 stack accesses per iteration; 5 when split), at no
+// measurable gain either way on the test machine.
+void bend_block(int n, double kb, const double (*__restrict p)[kBlock], const double* __restrict nh,
+                int64_t ns, const double* __restrict q, const double (*__restrict nb)[kBlock],
+                const double (*__restrict len)[kBlock], const double* __restrict c0,
+                const double* __restrict s0, int64_t cs0, double (*__restrict beta)[kBlock]) {
+  for (int i = 0; i < n; ++i) {
+    const double e1x = p[3][i] - p[0][i], e1y = p[4][i] - p[1][i], e1z = p[5][i] - p[2][i];
+    const double e2x = p[6][i] - p[0][i], e2y = p[7][i] - p[1][i], e2z = p[8][i] - p[2][i];
+    const double dx = p[6][i] - p[3][i], dy = p[7][i] - p[4][i], dz = p[8][i] - p[5][i];
+    const double ux = nh[i], uy = nh[ns + i], uz = nh[2 * ns + i];
+    // corner dots δ0 = e1·e2, δ1 = −e1·d_0, δ2 = e2·d_0 (d_0 = p2 − p1)
+    const double d0 = e1x * e2x + e1y * e2y + e1z * e2z;
+    const double d1 = -(e1x * dx + e1y * dy + e1z * dz);
+    const double d2 = e2x * dx + e2y * dy + e2z * dz;
+    const double L0 = len[0][i], L1 = len[1][i], L2 = len[2][i];
+    const double inv = 1.0 / (L0 * L1 * L2);
+    const double il0 = inv * (L1 * L2), il1 = inv * (L0 * L2), il2 = inv * (L0 * L1);
+    // ρ_k = s_k / L_k, s_k = κB (sin θ cos θ0 − cos θ sin θ0), E_k = e1, d_0, −e2
+    auto rho = [&](int k, double ex, double ey, double ez, double il) {
+      const double mx = nb[3 * k][i], my = nb[3 * k + 1][i], mz = nb[3 * k + 2][i];
+      const double cs = ux * mx + uy * my + uz * mz;
+      const double cx = uy * mz - uz * my, cy = uz * mx - ux * mz, cz = ux * my - uy * mx;
+      const double sn = (cx * ex + cy * ey + cz * ez) * il;
+      return kb * (sn * c0[k * cs0 + i] - cs * s0[k * cs0 + i]) * il;
+    };
+    const double r0 = rho(0, e1x, e1y, e1z, il0);
+    const double r1 = rho(1, dx, dy, dz, il1);
+    const double r2 = rho(2, -e2x, -e2y, -e2z, il2);
+    // edge k: F = k gets −ρ δ_{k+1}, T = k + 1 gets −ρ δ_k, O = k + 2 gets ρ L²
+    const double q2 = q[i] * q[i];
+    beta[0][i] = (r1 * (L1 * L1) - r0 * d1 - r2 * d2) * q2;
+    beta[1][i] = (r2 * (L2 * L2) - r1 * d2 - r0 * d0) * q2;
+    beta[2][i] = (r0 * (L0 * L0) - r2 * d0 - r1 * d1) * q2;
+  }
+}
+
+// Corner forces of one block of triangles, f[3 j + k][i] = −∂E/∂x_k of corner j
+// (per-triangle arrays already offset to the block). With
+// e1 = p1 − p0, e2 = p2 − p0, N = e1 × e2 and d_j = p_{j+2} − p_{j+1}:
+//   strain: g1 = ∂E/∂e1, g2 = ∂E/∂e2; with a, b, c = e1·e1, e1·e2, e2·e2,
+//     ∂trC/∂e1 = 2(H11 e1 + H12 e2), ∂trC/∂e2 = 2(H12 e1 + H22 e2),
+//     ∂detC/∂e1 = 2(c e1 − b e2)/detG0, ∂detC/∂e2 = 2(a e2 − b e1)/detG0,
+//     so g1 = α11 e1 + α12 e2, g2 = α12 e1 + α22 e2; f0 = g1 + g2, f1 = −g1, f2 = −g2;
+//   volume (cv = −κV (V − V0)/V0 / 6): f_j += cv r_{j+1} × r_{j+2} (r = p − o)
+//     = cv (c × d_j + N/3), c the centroid − o (exact: r'_{j+1} × r'_{j+2} = N/3
+//     for positions r' relative to the centroid);
+//   area (ca = −κA (A − A0)/A0 / 2): f_j += ca n̂ × d_j;
+//     so volume and area share one set of cross products, (cv c + ca q N) × d_j;
+//   bending (see above): hinge of local edge k (F = corner k, T = k + 1, O = k + 2)
+//     from n̂ of the prep (the same bits the neighbour sees), nb the neighbours' n̂,
+//     len[k] = L_k and the edge's reference angle c0, s0: f_j += β_j q² N;
+//     volume's N/3 joins it.
+template <class Law, bool kVol, bool kArea, bool kBend>
+struct TriBlock {
+  static void run(const Law& law, int n, const double* __restrict h11, const double* __restrict h12,
+                  const double* __restrict h22, const double* __restrict inv_det,
+                  const double* __restrict area0, const double (*__restrict p)[kBlock],
+                  const double* __restrict o, double cv, double ca, const double* __restrict q,
+                  const double (*__restrict beta)[kBlock], double (*__restrict f)[kBlock]) {
+    constexpr bool kStrain = !std::is_same<Law, NoLaw>::value;
+    const double third = 1.0 / 3.0;
+    for (int i = 0; i < n; ++i) {
+      const double p0x = p[0][i], p0y = p[1][i], p0z = p[2][i];
+      const double p1x = p[3][i], p1y = p[4][i], p1z = p[5][i];
+      const double p2x = p[6][i], p2y = p[7][i], p2z = p[8][i];
+      const double e1x = p1x - p0x, e1y = p1y - p0y, e1z = p1z - p0z;
+      const double e2x = p2x - p0x, e2y = p2y - p0y, e2z = p2z - p0z;
+      double f0x = 0, f0y = 0, f0z = 0, f1x = 0, f1y = 0, f1z = 0, f2x = 0, f2y = 0, f2z = 0;
+      if constexpr (kStrain) {
+        const double a = e1x * e1x + e1y * e1y + e1z * e1z;
+        const double b = e1x * e2x + e1y * e2y + e1z * e2z;
+        const double c = e2x * e2x + e2y * e2y + e2z * e2z;
+        const double trc = h11[i] * a + 2.0 * h12[i] * b + h22[i] * c;
+        const double detc = (a * c - b * b) * inv_det[i];
+        double w1, w2;
+        law.dw(trc, detc, w1, w2);
+        const double s = 2.0 * area0[i];
+        const double qq = w2 * inv_det[i];
+        const double a11 = s * (w1 * h11[i] + qq * c);
+        const double a12 = s * (w1 * h12[i] - qq * b);
+        const double a22 = s * (w1 * h22[i] + qq * a);
+        const double g1x = a11 * e1x + a12 * e2x, g1y = a11 * e1y + a12 * e2y,
+                     g1z = a11 * e1z + a12 * e2z;
+        const double g2x = a12 * e1x + a22 * e2x, g2y = a12 * e1y + a22 * e2y,
+                     g2z = a12 * e1z + a22 * e2z;
+        f0x = g1x + g2x;
+        f0y = g1y + g2y;
+        f0z = g1z + g2z;
+        f1x = -g1x;
+        f1y = -g1y;
+        f1z = -g1z;
+        f2x = -g2x;
+        f2y = -g2y;
+        f2z = -g2z;
+      }
+      if constexpr (kVol || kArea || kBend) {
+        const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z,
+                     nz = e1x * e2y - e1y * e2x;
+        const double dx = p2x - p1x, dy = p2y - p1y, dz = p2z - p1z;  // d_0; d_1 = −e2, d_2 = e1
+        if constexpr (kVol || kArea) {
+          double wx = 0, wy = 0, wz = 0;
+          if constexpr (kVol) {
+            wx = cv * ((p0x + p1x + p2x) * third - o[0]);
+            wy = cv * ((p0y + p1y + p2y) * third - o[1]);
+            wz = cv * ((p0z + p1z + p2z) * third - o[2]);
+          }
+          if constexpr (kArea) {
+            const double s = ca * q[i];
+            wx += s * nx;
+            wy += s * ny;
+            wz += s * nz;
+          }
+          f0x += wy * dz - wz * dy;
+          f0y += wz * dx - wx * dz;
+          f0z += wx * dy - wy * dx;
+          f1x += wz * e2y - wy * e2z;
+          f1y += wx * e2z - wz * e2x;
+          f1z += wy * e2x - wx * e2y;
+          f2x += wy * e1z - wz * e1y;
+          f2y += wz * e1x - wx * e1z;
+          f2z += wx * e1y - wy * e1x;
+        }
+        if constexpr (kVol || kBend) {
+          double b0 = 0, b1 = 0, b2 = 0;
+          if constexpr (kBend) {
+            b0 = beta[0][i];
+            b1 = beta[1][i];
+            b2 = beta[2][i];
+          }
+          if constexpr (kVol) {
+            const double v = cv * third;
+            b0 += v;
+            b1 += v;
+            b2 += v;
+          }
+          f0x += b0 * nx;
+          f0y += b0 * ny;
+          f0z += b0 * nz;
+          f1x += b1 * nx;
+          f1y += b1 * ny;
+          f1z += b1 * nz;
+          f2x += b2 * nx;
+          f2y += b2 * ny;
+          f2z += b2 * nz;
+        }
+      }
+      f[0][i] = f0x;
+      f[1][i] = f0y;
+      f[2][i] = f0z;
+      f[3][i] = f1x;
+      f[4][i] = f1y;
+      f[5][i] = f1z;
+      f[6][i] = f2x;
+      f[7][i] = f2y;
+      f[8][i] = f2z;
     }
   }
+};
+
+// F[3 v + k] += acc4[4 v + k] (k < 3).
+void add_accumulator(int64_t nv, const double* __restrict acc4, double* __restrict F) {
+  for (int64_t v = 0; v < nv; ++v)
+    for (int k = 0; k < 3; ++k) F[3 * v + k] += acc4[4 * v + k];
+}
+
+// Per-thread scratch of add_forces, grown on demand and kept (add_forces runs
+// concurrently for different meshes from OpenMP threads, each with its own):
+// n̂ rows and q = 1/|N| (SoA, ntris each), n̂ again as 4 per triangle (the
+// neighbours' gather), and the accumulator of 4 per vertex. 64-byte aligned.
+struct Scratch {
+  std::vector<double> buf;
+  double *nh, *q, *nh4, *acc4;
+  void reserve(int64_t nt, int64_t nv) {
+    const size_t n4 = (sz(4 * nt) + 7) / 8 * 8;  // nh4 and acc4 start on 64 bytes
+    const size_t need = n4 + n4 + sz(4 * nv) + 8;
+    if (buf.size() < need) buf.assign(need, 0.0);
+    const auto addr = reinterpret_cast<uintptr_t>(buf.data());
+    double* base = buf.data() + ((64 - addr % 64) % 64) / sizeof(double);
+    nh = base;
+    q = nh + 3 * nt;
+    nh4 = base + n4;
+    acc4 = nh4 + n4;
+  }
+};
+Scratch& scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+struct ForcePass {
+  const int32_t* tri;
+  const int32_t* nbr;
+  int64_t nt;
+  const double* x;
+  const double* o;
+  const double *h11, *h12, *h22, *inv_det, *area0, *cos0t, *sin0t;
+  double cv, ca, kb;
+  const double *nh, *q, *nh4;  // from the prep (filled only with κB, κV or κA)
+  double* acc4;
+};
+
+template <class Law, bool kVol, bool kArea, bool kBend>
+void force_pass(const Law& law, const ForcePass& fp) {
+  alignas(64) double p[9][kBlock];
+  alignas(64) double nb[9][kBlock];
+  alignas(64) double len[3][kBlock];
+  alignas(64) double beta[3][kBlock];
+  alignas(64) double f[9][kBlock];
+  const int64_t nt = fp.nt;
+  for (int64_t t0 = 0; t0 < nt; t0 += kBlock) {
+    const int n = static_cast<int>(std::min<int64_t>(kBlock, nt - t0));
+    const size_t s = sz(t0);
+    gather_corners(fp.tri, t0, n, fp.x, p);
+    if constexpr (kBend) {
+      gather_neighbour_normals(fp.nbr, nt, t0, n, fp.nh4, nb);
+      edge_lengths_sq(n, p, len);
+      for (auto& row : len) sqrt_row(row, n);
+    }
+    const double* q = kArea || kBend ? fp.q + s : nullptr;
+    if constexpr (kBend)
+      bend_block(n, fp.kb, p, fp.nh + s, nt, q, nb, len, fp.cos0t + s, fp.sin0t + s, nt, beta);
+    TriBlock<Law, kVol, kArea, kBend>::run(law, n, fp.h11 + s, fp.h12 + s, fp.h22 + s,
+                                           fp.inv_det + s, fp.area0 + s, p, fp.o, fp.cv, fp.ca, q,
+                                           beta, f);
+    scatter_corners(fp.tri, t0, n, f, fp.acc4);
+  }
+}
+
+// The 8 combinations of volume, area and bending for one law.
+template <class Law>
+void force_pass_any(const Law& law, const ForcePass& fp, bool vol, bool area, bool bend) {
+  using Pass = void (*)(const Law&, const ForcePass&);
+  static constexpr Pass pass[8] = {
+      force_pass<Law, false, false, false>, force_pass<Law, false, false, true>,
+      force_pass<Law, false, true, false>,  force_pass<Law, false, true, true>,
+      force_pass<Law, true, false, false>,  force_pass<Law, true, false, true>,
+      force_pass<Law, true, true, false>,   force_pass<Law, true, true, true>};
+  pass[(vol ? 4 : 0) + (area ? 2 : 0) + (bend ? 1 : 0)](law, fp);
 }
 
 struct HalfEdge {
@@ -328,6 +664,8 @@ Membrane::Membrane(const TriMesh& reference) : ref_(reference) {
   eb_.reserve(ne);
   ec_.reserve(ne);
   ed_.reserve(ne);
+  tedge_.resize(sz(3 * nt));
+  tnbr_.resize(sz(3 * nt));
   for (size_t i = 0; i < he.size(); i += 2) {
     const auto lo = static_cast<int32_t>(he[i].key >> 32);
     const auto hi = static_cast<int32_t>(he[i].key & 0xffffffffu);
@@ -345,6 +683,11 @@ Membrane::Membrane(const TriMesh& reference) : ref_(reference) {
     eb_.push_back(t1[(k1 + 1) % 3]);
     ec_.push_back(t1[(k1 + 2) % 3]);
     ed_.push_back(t2[(k2 + 2) % 3]);
+    const auto e = static_cast<int32_t>(ea_.size() - 1);
+    tedge_[sz(k1 * nt + he[i].t)] = e;
+    tedge_[sz(k2 * nt + he[i + 1].t)] = e;
+    tnbr_[sz(k1 * nt + he[i].t)] = he[i + 1].t;
+    tnbr_[sz(k2 * nt + he[i + 1].t)] = he[i].t;
   }
   r_ = compute_reference_(ref_.x.data());
 }
@@ -405,6 +748,12 @@ Membrane::Reference Membrane::compute_reference_(const double* xref) const {
     r.cos0[i] /= h;
     r.sin0[i] /= h;
   }
+  r.cos0t.resize(tedge_.size());
+  r.sin0t.resize(tedge_.size());
+  for (size_t s = 0; s < tedge_.size(); ++s) {
+    r.cos0t[s] = r.cos0[sz(tedge_[s])];
+    r.sin0t[s] = r.sin0[sz(tedge_[s])];
+  }
   return r;
 }
 
@@ -450,59 +799,66 @@ bool Membrane::active() const {
 }
 
 void Membrane::add_forces(const double* x, double* F) const {
-  const int64_t nt = ntris();
-  const bool strain = strain_active(), vol = moduli_.kv > 0, area = moduli_.ka > 0;
-  const int32_t* tri = ref_.tri.data();
-  alignas(64) double p[9][kBlock];
-  alignas(64) double f[12][kBlock];
-  if (strain || vol || area) {
-    const double o[3] = {x[0], x[1], x[2]};
-    double cv = 0, ca = 0;
-    if (vol || area) {
-      double v6 = 0, a2 = 0;
-      for (int64_t t0 = 0; t0 < nt; t0 += kBlock) {
-        const int n = static_cast<int>(std::min<int64_t>(kBlock, nt - t0));
-        gather_triangles(tri, t0, n, x, o, p);
-        volume_area_block(n, p, v6, a2);
-      }
-      const double V = v6 / 6.0, A = a2 / 2.0;
-      if (vol) cv = -moduli_.kv * (V - r_.volume) / r_.volume / 6.0;
-      if (area) ca = -moduli_.ka * (A - r_.total_area) / r_.total_area / 2.0;
-    }
-    const SkalakLaw sk{moduli_.ks, moduli_.kalpha};
-    const NeoHookeanLaw nh{moduli_.ks};
+  const int64_t nt = ntris(), nv = nverts();
+  const bool strain = strain_active(), vol = moduli_.kv > 0, area = moduli_.ka > 0,
+             bend = moduli_.kb > 0;
+  if (nt == 0 || !(strain || vol || area || bend)) return;
+  const double o[3] = {x[0], x[1], x[2]};
+  Scratch& sc = scratch();
+  sc.reserve(nt, nv);
+  double cv = 0, ca = 0;
+  if (vol || area || bend) {
+    double acc_v[kLanes] = {}, acc_a[kLanes] = {};  // 8-lane partial sums of 6V and 2A
+    alignas(64) double p[9][kBlock];
+    alignas(64) double nrm[kBlock];
+    alignas(64) double nh[3][kBlock];
+    alignas(64) double va[2][kBlock];
     for (int64_t t0 = 0; t0 < nt; t0 += kBlock) {
       const int n = static_cast<int>(std::min<int64_t>(kBlock, nt - t0));
-      gather_triangles(tri, t0, n, x, o, p);
-      for (int r = 0; r < 9; ++r) std::fill(f[r], f[r] + n, 0.0);
-      if (strain) {
-        const size_t s = sz(t0);
-        if (moduli_.law == StrainLaw::Skalak)
-          strain_block(sk, n, &r_.h11[s], &r_.h12[s], &r_.h22[s], &r_.inv_det[s], &r_.area[s], p,
-                       f);
-        else
-          strain_block(nh, n, &r_.h11[s], &r_.h12[s], &r_.h22[s], &r_.inv_det[s], &r_.area[s], p,
-                       f);
+      const size_t s = sz(t0);
+      gather_corners(ref_.tri.data(), t0, n, x, p);
+      prep_normsq(n, p, nrm);
+      sqrt_row(nrm, n);
+      prep_block(n, p, o, nrm, sc.q + s, nh, va[0], va[1]);
+      if (bend) {
+        for (int c = 0; c < 3; ++c) std::copy(nh[c], nh[c] + n, sc.nh + sz(c * nt) + s);
+        store_normals(n, nh, sc.nh4 + 4 * s);
       }
-      if (vol) volume_block(cv, n, p, f);
-      if (area) area_block(ca, n, p, f);
-      scatter_triangles(tri, t0, n, f, F);
+      accumulate(acc_v, va[0], n);
+      accumulate(acc_a, va[1], n);
     }
+    const double V = lane_sum(acc_v) / 6.0, A = lane_sum(acc_a) / 2.0;
+    if (vol) cv = -moduli_.kv * (V - r_.volume) / r_.volume / 6.0;
+    if (area) ca = -moduli_.ka * (A - r_.total_area) / r_.total_area / 2.0;
   }
-  if (moduli_.kb > 0) {
-    const int64_t ne = nedges();
-    for (int64_t e0 = 0; e0 < ne; e0 += kBlock) {
-      const int n = static_cast<int>(std::min<int64_t>(kBlock, ne - e0));
-      gather_edges(ea_.data(), eb_.data(), ec_.data(), ed_.data(), e0, n, x, p);
-      bending_block(moduli_.kb, n, &r_.cos0[sz(e0)], &r_.sin0[sz(e0)], p, f);
-      const int32_t* idx[4] = {ea_.data(), eb_.data(), ec_.data(), ed_.data()};
-      for (int i = 0; i < n; ++i)
-        for (int j = 0; j < 4; ++j) {
-          double* v = F + 3 * sz(idx[j][e0 + i]);
-          for (int k = 0; k < 3; ++k) v[k] += f[3 * j + k][i];
-        }
-    }
-  }
+  std::fill(sc.acc4, sc.acc4 + 4 * nv, 0.0);
+  ForcePass fp{};
+  fp.tri = ref_.tri.data();
+  fp.nbr = tnbr_.data();
+  fp.nt = nt;
+  fp.x = x;
+  fp.o = o;
+  fp.h11 = r_.h11.data();
+  fp.h12 = r_.h12.data();
+  fp.h22 = r_.h22.data();
+  fp.inv_det = r_.inv_det.data();
+  fp.area0 = r_.area.data();
+  fp.cos0t = r_.cos0t.data();
+  fp.sin0t = r_.sin0t.data();
+  fp.cv = cv;
+  fp.ca = ca;
+  fp.kb = moduli_.kb;
+  fp.nh = sc.nh;
+  fp.q = sc.q;
+  fp.nh4 = sc.nh4;
+  fp.acc4 = sc.acc4;
+  if (!strain)
+    force_pass_any(NoLaw{}, fp, vol, area, bend);
+  else if (moduli_.law == StrainLaw::Skalak)
+    force_pass_any(SkalakLaw{moduli_.ks, moduli_.kalpha}, fp, vol, area, bend);
+  else
+    force_pass_any(NeoHookeanLaw{moduli_.ks}, fp, vol, area, bend);
+  add_accumulator(nv, sc.acc4, F);
 }
 
 Energies Membrane::energies(const double* x) const {

@@ -86,7 +86,9 @@ class Membrane {
   bool active() const;  // any term on
 
   // F += −dE/dx (3·nverts values each) for every term whose modulus is non-zero; a
-  // term with zero modulus does no work. Thread-safe (no scratch state).
+  // term with zero modulus does no work. Thread-safe: the only scratch
+  // is thread_local (8·ntris + 4·nverts doubles per thread, kept for the largest
+  // mesh the thread has seen). Deterministic: the same bits on every call.
   void add_forces(const double* x, double* F) const;
   Energies energies(const double* x) const;
 
@@ -103,6 +105,7 @@ class Membrane {
     std::vector<double> inv_det;        // 1 / det G0 = 1 / (2 A0)²
     std::vector<double> area;           // A0 per triangle
     std::vector<double> cos0, sin0;     // reference dihedral angle per edge
+    std::vector<double> cos0t, sin0t;   // the same per triangle edge, at k·ntris + t
     double volume = 0, total_area = 0;
   };
   Reference compute_reference_(const double* xref) const;
@@ -110,6 +113,9 @@ class Membrane {
   TriMesh ref_;
   // edges: T1 = (a, b, c) traverses a→b, T2 = (b, a, d)
   std::vector<int32_t> ea_, eb_, ec_, ed_;
+  // Per triangle t and local edge k (from corner k to corner k+1), at k·ntris + t:
+  // the edge's index and the triangle on its other side (for add_forces).
+  std::vector<int32_t> tedge_, tnbr_;
   Reference r_;
   Moduli moduli_;
 };

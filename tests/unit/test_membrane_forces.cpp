@@ -5,9 +5,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
+#include <map>
 #include <random>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "error.hpp"
@@ -361,6 +366,212 @@ TEST(MembraneInflation, EnergyAndPressureJumpMatchTheContinuumLaws) {
                      std::to_string(p_mesh / p_laplace - 1));
     }
   }
+}
+
+// ---------------------------------------------------------------- a plain reference
+//
+// add_forces written straight from the energies of membrane.hpp, in long double:
+// one loop over the triangles (strain, volume, area), one over the edges (bending),
+// no blocks, no caches, no fused terms. The library's kernel regroups all of this
+// (passes over triangles only, bending from each triangle's side, volume and area
+// sharing their cross products, AVX-512 moves); it must agree to round-off.
+using LD = long double;
+struct V3 {
+  LD x, y, z;
+};
+V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+V3 operator*(LD s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
+LD dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+V3 cross(V3 a, V3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+V3 vertex(const std::vector<double>& x, int32_t i) {
+  const size_t k = 3 * static_cast<size_t>(i);
+  return {x[k], x[k + 1], x[k + 2]};
+}
+
+// Signed dihedral angle of hinge (a, b; c, d) as in the header.
+LD dihedral_angle(V3 a, V3 b, V3 c, V3 d) {
+  const V3 e = b - a, N1 = cross(e, c - a), N2 = cross(d - a, e);
+  const LD L = std::sqrt(dot(e, e)), R = std::sqrt(dot(N1, N1) * dot(N2, N2));
+  return std::atan2(dot(cross(N1, N2), e) / (R * L), dot(N1, N2) / R);
+}
+
+std::vector<double> plain_forces(const TriMesh& ref, const Moduli& m,
+                                 const std::vector<double>& x) {
+  const size_t nv = ref.x.size() / 3, nt = ref.tri.size() / 3;
+  std::vector<V3> F(nv, V3{0, 0, 0});
+  const int32_t* tri = ref.tri.data();
+  if (m.law != StrainLaw::None) {
+    for (size_t t = 0; t < nt; ++t) {
+      const int32_t ia = tri[3 * t], ib = tri[3 * t + 1], ic = tri[3 * t + 2];
+      const V3 E1 = vertex(ref.x, ib) - vertex(ref.x, ia),
+               E2 = vertex(ref.x, ic) - vertex(ref.x, ia);
+      const V3 e1 = vertex(x, ib) - vertex(x, ia), e2 = vertex(x, ic) - vertex(x, ia);
+      const LD g11 = dot(E1, E1), g12 = dot(E1, E2), g22 = dot(E2, E2),
+               det0 = g11 * g22 - g12 * g12;
+      const LD H11 = g22 / det0, H12 = -g12 / det0, H22 = g11 / det0, A0 = std::sqrt(det0) / 2;
+      const LD a = dot(e1, e1), b = dot(e1, e2), c = dot(e2, e2);
+      const LD I1 = H11 * a + 2 * H12 * b + H22 * c - 2, I2 = (a * c - b * b) / det0 - 1;
+      LD w1, w2;  // ∂w/∂I1, ∂w/∂I2
+      if (m.law == StrainLaw::Skalak) {
+        w1 = m.ks / 12 * (2 * I1 + 2);
+        w2 = -m.ks / 6 + m.kalpha / 6 * I2;
+      } else {
+        w1 = m.ks / 6;
+        w2 = -m.ks / 6 / ((1 + I2) * (1 + I2));
+      }
+      // ∂I1/∂e1 = 2(H11 e1 + H12 e2), ∂I2/∂e1 = 2(c e1 − b e2)/det0, and for e2
+      const V3 g1 = A0 * (w1 * (2 * (H11 * e1 + H12 * e2)) + w2 * ((2 / det0) * (c * e1 - b * e2)));
+      const V3 g2 = A0 * (w1 * (2 * (H12 * e1 + H22 * e2)) + w2 * ((2 / det0) * (a * e2 - b * e1)));
+      F[ia] = F[ia] + g1 + g2;
+      F[ib] = F[ib] - g1;
+      F[ic] = F[ic] - g2;
+    }
+  }
+  if (m.kv > 0 || m.ka > 0) {
+    LD V = 0, A = 0, V0 = 0, A0 = 0;
+    for (size_t t = 0; t < nt; ++t) {
+      const int32_t ia = tri[3 * t], ib = tri[3 * t + 1], ic = tri[3 * t + 2];
+      const V3 a = vertex(x, ia), b = vertex(x, ib), c = vertex(x, ic);
+      const V3 ra = vertex(ref.x, ia), rb = vertex(ref.x, ib), rc = vertex(ref.x, ic);
+      V += dot(a, cross(b, c)) / 6;
+      V0 += dot(ra, cross(rb, rc)) / 6;
+      const V3 N = cross(b - a, c - a), N0 = cross(rb - ra, rc - ra);
+      A += std::sqrt(dot(N, N)) / 2;
+      A0 += std::sqrt(dot(N0, N0)) / 2;
+    }
+    const LD dv = m.kv * (V - V0) / V0, da = m.ka * (A - A0) / A0;  // dE/dV, dE/dA
+    for (size_t t = 0; t < nt; ++t) {
+      const int32_t id[3] = {tri[3 * t], tri[3 * t + 1], tri[3 * t + 2]};
+      const V3 p[3] = {vertex(x, id[0]), vertex(x, id[1]), vertex(x, id[2])};
+      const V3 N = cross(p[1] - p[0], p[2] - p[0]);
+      const V3 n = (1 / std::sqrt(dot(N, N))) * N;
+      for (int j = 0; j < 3; ++j) {
+        const V3 b = p[(j + 1) % 3], c = p[(j + 2) % 3];
+        // ∂V/∂x_j = (1/6) x_{j+1} × x_{j+2}, ∂A/∂x_j = (1/2) n̂ × (x_{j+2} − x_{j+1})
+        if (m.kv > 0) F[id[j]] = F[id[j]] - (dv / 6) * cross(b, c);
+        if (m.ka > 0) F[id[j]] = F[id[j]] - (da / 2) * cross(n, c - b);
+      }
+    }
+  }
+  if (m.kb > 0) {
+    // each edge once, from the triangle that traverses it a → b with a < b
+    std::map<std::pair<int32_t, int32_t>, int32_t> third;  // directed edge → opposite vertex
+    for (size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k)
+        third[{tri[3 * t + k], tri[3 * t + (k + 1) % 3]}] = tri[3 * t + (k + 2) % 3];
+    for (const auto& [ab, ic] : third) {
+      const auto [ia, ib] = ab;
+      if (ia > ib) continue;
+      const int32_t id = third.at({ib, ia});
+      const LD th0 = dihedral_angle(vertex(ref.x, ia), vertex(ref.x, ib), vertex(ref.x, ic),
+                                    vertex(ref.x, id));
+      const V3 a = vertex(x, ia), b = vertex(x, ib), c = vertex(x, ic), d = vertex(x, id);
+      const LD s = m.kb * std::sin(dihedral_angle(a, b, c, d) - th0);  // dE/dθ
+      const V3 e = b - a, u = c - a, w = d - a, N1 = cross(e, u), N2 = cross(w, e);
+      const LD L = std::sqrt(dot(e, e)), n1 = dot(N1, N1), n2 = dot(N2, N2);
+      // ∂θ/∂x (Bridson et al. 2003)
+      const V3 dc = (-L / n1) * N1, dd = (-L / n2) * N2;
+      const V3 da = ((L * L - dot(u, e)) / (L * n1)) * N1 + ((L * L - dot(w, e)) / (L * n2)) * N2;
+      const V3 db = (dot(u, e) / (L * n1)) * N1 + (dot(w, e) / (L * n2)) * N2;
+      F[ia] = F[ia] - s * da;
+      F[ib] = F[ib] - s * db;
+      F[ic] = F[ic] - s * dc;
+      F[id] = F[id] - s * dd;
+    }
+  }
+  std::vector<double> out(3 * nv);
+  for (size_t i = 0; i < nv; ++i) {
+    out[3 * i] = static_cast<double>(F[i].x);
+    out[3 * i + 1] = static_cast<double>(F[i].y);
+    out[3 * i + 2] = static_cast<double>(F[i].z);
+  }
+  return out;
+}
+
+// A 642-vertex RBC (the suspension benchmark's mesh) stretched, sheared, rotated and
+// perturbed by 5 % of the edge length, so that every term is well away from rest.
+Shapes deformed_rbc(unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double c[3] = {11.6, 11.3, 7.7};
+  Shapes s;
+  s.ref = rbc(c, 6.0, 3);
+  const double h = 6.0 * 0.17;  // ~ mean edge length at k = 3
+  s.cur = s.ref.x;
+  const double ang = 0.7, ca = std::cos(ang), sa = std::sin(ang);
+  for (size_t i = 0; i < s.cur.size(); i += 3) {
+    const double p[3] = {1.15 * (s.ref.x[i] - c[0]), 0.9 * (s.ref.x[i + 1] - c[1]),
+                         s.ref.x[i + 2] - c[2] + 0.2 * (s.ref.x[i] - c[0])};
+    s.cur[i] = c[0] + ca * p[0] - sa * p[2] + 0.05 * h * u(rng);
+    s.cur[i + 1] = c[1] + p[1] + 0.05 * h * u(rng);
+    s.cur[i + 2] = c[2] + sa * p[0] + ca * p[2] + 0.05 * h * u(rng);
+  }
+  return s;
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0;
+  for (double f : v) m = std::max(m, std::fabs(f));
+  return m;
+}
+
+void expect_matches_plain(const Shapes& s, const char* mesh) {
+  for (const Case& c : all_cases()) {
+    Membrane mem(s.ref);
+    mem.set_moduli(c.m);
+    const std::vector<double> F = forces(mem, s.cur), P = plain_forces(s.ref, c.m, s.cur);
+    double err = 0;
+    for (size_t i = 0; i < F.size(); ++i) err = std::max(err, std::fabs(F[i] - P[i]));
+    const double fmax = max_abs(P);
+    EXPECT_GT(fmax, 1e-4) << mesh << ", " << c.name << ": the shape must be stressed";
+    EXPECT_LT(err, 1e-12 * fmax) << mesh << ", " << c.name;
+    char rel[32];
+    std::snprintf(rel, sizeof rel, "%.2e", err / fmax);
+    ::testing::Test::RecordProperty(std::string(mesh) + " " + c.name + " rel_err", rel);
+  }
+}
+
+TEST(MembraneForces, MatchAPlainPerTriangleAndPerEdgeImplementation) {
+  expect_matches_plain(deformed_rbc(2024), "RBC 642");
+  // 20 triangles: the blocks' ends (not whole groups of 8) take the scalar loops
+  Shapes ico;
+  const double c[3] = {1.0, -2.0, 0.5};
+  ico.ref = icosphere(c, 2.0, 0);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  for (double& v : ico.ref.x) v += u(rng);
+  ico.cur = ico.ref.x;
+  for (size_t i = 0; i < ico.cur.size(); ++i)
+    ico.cur[i] = (1.0 + 0.1 * (i % 3)) * ico.cur[i] + u(rng);
+  expect_matches_plain(ico, "icosahedron");
+}
+
+// Same bits every call: twice in a row, from another thread (its own scratch), and
+// after the scratch served a larger mesh in between.
+TEST(MembraneForces, AreBitIdenticalFromCallToCall) {
+  const Shapes s = deformed_rbc(99);
+  Membrane mem(s.ref);
+  mem.set_moduli(Moduli{StrainLaw::Skalak, 0.7, 5.0, 0.3, 2.0, 1.5});
+  const std::vector<double> F1 = forces(mem, s.cur), F2 = forces(mem, s.cur);
+  std::vector<double> F3;
+  std::thread th([&] { F3 = forces(mem, s.cur); });
+  th.join();
+  const double c[3] = {0, 0, 0};
+  const TriMesh big = rbc(c, 6.0, 4);
+  Membrane other(big);
+  other.set_moduli(Moduli{StrainLaw::NeoHookean, 0.5, 0, 0.2, 1.0, 1.0});
+  std::vector<double> y = big.x;
+  for (double& v : y) v *= 1.05;
+  forces(other, y);
+  const std::vector<double> F4 = forces(mem, s.cur);
+  const size_t bytes = F1.size() * sizeof(double);
+  EXPECT_EQ(std::memcmp(F1.data(), F2.data(), bytes), 0);
+  EXPECT_EQ(std::memcmp(F1.data(), F3.data(), bytes), 0);
+  EXPECT_EQ(std::memcmp(F1.data(), F4.data(), bytes), 0);
 }
 
 // ---------------------------------------------------------------- the API
