@@ -135,9 +135,9 @@ inline void prefetch_nodes(const double* a, int64_t n) {
 // mask of the blocks of 2^shift cells along x written (bit b: cells
 // [b·2^shift, (b+1)·2^shift)); the first write of a step clears the old mask.
 struct Marks {
-  uint32_t* row = nullptr;
+  uint64_t* row = nullptr;
   uint64_t* bits = nullptr;
-  uint32_t stamp = 0;
+  uint64_t stamp = 0;
   int shift = 3;
   uint64_t bit(int64_t x) const { return uint64_t(1) << (x >> shift); }
   void touch(int64_t row_index, uint64_t mask) const {
@@ -157,7 +157,8 @@ inline int block_shift(int64_t nx) {
   return s;
 }
 
-// eq. 6.5 restricted to the cells of the z planes [z0, z1) (all planes if z1 <= z0),
+// eq. 6.5 restricted to the cells of the z planes [z0, z1) (all planes if z1 <= z0:
+// callers pass (0, 0) for "all", never an empty range),
 // nodes taken in `order` (a permutation of 0..n-1, or nullptr for 0..n-1):
 // several threads, each owning a range of planes, spread the same node list without
 // sharing a cell, and every cell receives its terms in node order whatever the

@@ -101,11 +101,9 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
   // (reset those), or it is rebuilt.
   const bool incremental = force_incremental_ && body_ == last_body_;
   if (!incremental) refresh_static_force();
-  const uint32_t old = stamp_;
-  if (++stamp_ == 0) {  // the marks wrapped: forget them all
-    std::fill(row_mark_.begin(), row_mark_.end(), 0u);
-    stamp_ = 1;
-  }
+  // (A 32-bit stamp wrapped after 2^32 steps and then skipped the reset; 64 bits
+  // do not wrap.)
+  const uint64_t old = stamp_++;
   const ibm::Marks mk{row_mark_.data(), row_bits_.data(), stamp_, block_shift_};
   // Plane ranges: one per thread while every stencil fits (a node's support then
   // holds each wrapped plane once).
@@ -145,7 +143,7 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
 double Simulation::interpolate_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads,
                                       const double* F) {
   const int64_t rows = grid_.ny * grid_.nz, nx = grid_.nx, nm = int64_t(list.size());
-  const uint32_t stamp = stamp_;
+  const uint64_t stamp = stamp_;
   double speed2 = 0.0;
   (void)nthreads;
   with_fluid([&](const auto& fl) {

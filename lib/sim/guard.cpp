@@ -163,8 +163,8 @@ std::string Simulation::check_guards() const {
       // Dynamic: a static split waits for whichever core another process is using.
 #pragma omp for schedule(dynamic, 16)
       for (int64_t r = 0; r < rows; ++r) {
-        if (solids) {  // solid cells pass
-          std::fill(rho.begin(), rho.end(), 1.0);
+        if (solids) {  // solid cells pass whatever the bounds: ρ = DENSITY_MIN, u = 0
+          std::fill(rho.begin(), rho.end(), dmin);
           std::fill(u.begin(), u.end(), 0.0);
         }
         fl.row_moments(r % gr.ny, r / gr.ny, F ? F + 3 * r * nx : nullptr, last_body_.data(), rho.data(), u.data());
@@ -233,16 +233,17 @@ double Simulation::report(int key) const {
   const int64_t n = gr.cells();
   switch (key) {
     case LBIB_REPORT_MAX_MACH: {
-      double mx = 0;
+      // The moments in one parallel pass (solid cells read u = 0).
+      std::vector<double> u(static_cast<size_t>(3 * n));
       with_fluid([&](const auto& fl) {
-        for (int64_t c = 0; c < n; ++c) {
-          if (!fl.is_fluid(c)) continue;
-          double rho, u[3];
-          fl.moments(c, force_.empty() ? last_body_.data() : &force_[size_t(3 * c)], rho, u);
-          mx = std::max(mx, std::sqrt(3.0 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2])));
-        }
+        fl.macroscopic(force_.empty() ? nullptr : force_.data(), last_body_.data(), nullptr, u.data(), threads_);
       });
-      return mx;
+      double mx = 0;
+      for (int64_t c = 0; c < n; ++c) {
+        const double* v = &u[size_t(3 * c)];
+        mx = std::max(mx, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      }
+      return std::sqrt(3.0 * mx);
     }
     case LBIB_REPORT_TAU_MARGIN: return relax_.tau - 0.5;
     case LBIB_REPORT_MASS:

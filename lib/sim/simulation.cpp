@@ -413,17 +413,11 @@ void Simulation::copy_field(int field, double* dst, int64_t len) const {
   const int64_t n = grid_.cells();
   with_fluid([&](const auto& fl) {
     switch (field) {
-      case LBIB_FIELD_DENSITY:
-        for (int64_t c = 0; c < n; ++c) {
-          double u[3];
-          fl.moments(c, last_body_.data(), dst[c], u);
-        }
+      case LBIB_FIELD_DENSITY:  // rows in parallel, the values of moments() (solid: 0)
+        fl.macroscopic(nullptr, last_body_.data(), dst, nullptr, threads_);
         break;
       case LBIB_FIELD_VELOCITY:
-        for (int64_t c = 0; c < n; ++c) {
-          double rho;
-          fl.moments(c, force_.empty() ? last_body_.data() : &force_[size_t(3 * c)], rho, dst + 3 * c);
-        }
+        fl.macroscopic(force_.empty() ? nullptr : force_.data(), last_body_.data(), nullptr, dst, threads_);
         break;
       case LBIB_FIELD_FORCE:
         for (int64_t c = 0; c < n; ++c)

@@ -172,10 +172,10 @@ class Simulation {
   // Coupling state: marks of the row blocks spread into (stamp_ of the last step),
   // the velocity on them, and whether force_ is the static field plus the last
   // step's spreading on the marked blocks only (then the next step resets only those).
-  std::vector<uint32_t> row_mark_;
+  std::vector<uint64_t> row_mark_;  // 64-bit stamps: never wrap (2^64 steps)
   std::vector<uint64_t> row_bits_;  // blocks of 2^block_shift_ cells written, per row
   int block_shift_ = 3;
-  uint32_t stamp_ = 0;
+  uint64_t stamp_ = 0;
   std::vector<double> ucache_;
   bool force_incremental_ = false;
   // Wall-clock seconds per part of the step, summed over all steps

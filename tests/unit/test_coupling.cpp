@@ -739,7 +739,7 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
       const std::vector<std::vector<int64_t>> splits = {{0, nz}, {0, nz / 2, nz}, {0, 1, nz / 3 + 1, nz - 1, nz}};
       for (const auto& cut : splits) {
         std::vector<double> f(static_cast<size_t>(3 * n), 0.0);
-        std::vector<uint32_t> marks(static_cast<size_t>(rows), 0);
+        std::vector<uint64_t> marks(static_cast<size_t>(rows), 0);
         std::vector<uint64_t> bits(static_cast<size_t>(rows), ~uint64_t(0));  // stale masks are cleared
         const int shift = lbib::ibm::block_shift(b.d.n[0]);
         const lbib::ibm::Marks mk{marks.data(), bits.data(), 7, shift};
@@ -754,6 +754,26 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
             const bool marked = marks[row] == 7 && ((bits[row] >> ((c % b.d.n[0]) >> shift)) & 1) != 0;
             unmarked += f[static_cast<size_t>(3 * c + a)] != 0.0 && !marked;
           }
+        // Every cell interpolation will read is marked, the zero-weight cells of a
+        // separable support included.
+        for (int64_t i = 0; i < nd.count(); ++i) {
+          const double* p = &nd.x[static_cast<size_t>(3 * i)];
+          std::vector<int64_t> cells;
+          lbib::ibm::Separable<S> sep;
+          NodeStencil st;
+          if (lbib::ibm::separable_stencil<S>(b.d, p, sep)) {
+            for (int kz = 0; kz < Kernel<S>::width; ++kz)
+              for (int ky = 0; ky < Kernel<S>::width; ++ky)
+                for (int kx = 0; kx < Kernel<S>::width; ++kx)
+                  cells.push_back(b.index(sep.i[0][kx], sep.i[1][ky], sep.i[2][kz]));
+          } else if (lbib::ibm::node_stencil<S>(b.d, p, st)) {
+            for (int k = 0; k < st.count; ++k) cells.push_back(st.cell[k]);
+          }
+          for (int64_t c : cells) {
+            const size_t row = static_cast<size_t>(c / b.d.n[0]);
+            unmarked += marks[row] != 7 || ((bits[row] >> ((c % b.d.n[0]) >> shift)) & 1) == 0;
+          }
+        }
         EXPECT_EQ(differ, 0) << cut.size() - 1 << " ranges";
         EXPECT_EQ(unmarked, 0);
       }
@@ -763,7 +783,7 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
       std::mt19937 gen(5);
       std::shuffle(order.begin(), order.end(), gen);
       std::vector<double> f(static_cast<size_t>(3 * n), 0.0);
-      std::vector<uint32_t> marks(static_cast<size_t>(rows), 0);
+      std::vector<uint64_t> marks(static_cast<size_t>(rows), 0);
       std::vector<uint64_t> bits(static_cast<size_t>(rows), 0);
       lbib::ibm::spread_planes<S>(b.d, nd.x.data(), nd.F.data(), nd.count(), order.data(), f.data(), 0, 0,
                                   lbib::ibm::Marks{marks.data(), bits.data(), 1, 3});

@@ -191,3 +191,29 @@ TEST(Stability, RollbackRestoresTheLastGoodFieldExactly) {
 }
 
 }  // namespace
+
+namespace {
+
+// The density/Mach guard looks at fluid cells only: solid cells never trip it,
+// whatever the bounds (here bounds that exclude ρ = 1 and a fluid at ρ = 3), and a
+// fluid cell outside the bounds still does, with its own position in the message.
+TEST(Stability, GuardIgnoresSolidCellsWhateverTheBounds) {
+  const int64_t n = 8;
+  Sim s(n, n, n);
+  std::vector<uint8_t> mask(static_cast<size_t>(n * n * n), 0);
+  mask[static_cast<size_t>(3 + n * (3 + n * 3))] = 1;
+  ASSERT_EQ(lbib_sim_set_solid(s, mask.data(), n * n * n), LBIB_OK);
+  std::vector<double> rho(static_cast<size_t>(n * n * n), 3.0);
+  ASSERT_EQ(lbib_sim_set_field(s, LBIB_FIELD_DENSITY, rho.data(), n * n * n), LBIB_OK);
+  ASSERT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_DENSITY_MAX, 4.0), LBIB_OK);
+  ASSERT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_DENSITY_MIN, 2.0), LBIB_OK);
+  ASSERT_EQ(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 1), LBIB_OK);
+  EXPECT_EQ(lbib_sim_step(s, 5), LBIB_OK) << lbib_last_error();
+  // Now a bound the fluid violates: the guard trips on a fluid cell.
+  ASSERT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_DENSITY_MIN, 3.5), LBIB_OK);
+  EXPECT_EQ(lbib_sim_step(s, 1), LBIB_EUNSTABLE);
+  const std::string msg = lbib_last_error();
+  EXPECT_NE(msg.find("cell (0, 0, 0)"), std::string::npos) << msg;
+}
+
+}  // namespace

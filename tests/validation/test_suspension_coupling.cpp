@@ -133,3 +133,80 @@ TEST(SuspensionCoupling, StepClocksAddUp) {
 }
 
 }  // namespace
+
+namespace {
+
+// Mid-run changes under the incremental reset, and boxes thinner than a stencil:
+// a mesh moved by the host, a mesh removed, a mesh added, the stencil changed; the
+// state must not depend on the thread count (4 threads on 3 planes included) nor
+// on whether the force field is rebuilt every step, and the spread force must
+// balance what went in.
+void run_with_changes(int64_t nz, int threads, bool rebuild_every_step, State& st) {
+  Sim s(20, 20, nz);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads));
+  const double body[3] = {1e-5, 2e-6, -3e-6};
+  LBIB_ASSERT_OK(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body));
+  const double z = 0.5 * double(nz);
+  const double c1[3] = {5.2, 5.3, z + 0.1}, c2[3] = {14.6, 6.1, z - 0.2}, c3[3] = {10.1, 14.7, z + 0.3};
+  int32_t a = 0, b = 0, c = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add_sphere(s, c1, 2.5, 2, &a));
+  LBIB_ASSERT_OK(lbib_mesh_add_sphere(s, c2, 2.5, 2, &b));
+  for (int32_t id : {a, b}) {
+    LBIB_ASSERT_OK(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_SKALAK));
+    LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_KS, 1e-3));
+    LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_KV, 0.2));
+  }
+  auto steps = [&](int k) {
+    for (int i = 0; i < k; ++i) {
+      if (rebuild_every_step) {
+        EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), LBIB_OK);
+      }
+      EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+    }
+  };
+  steps(6);
+  int64_t nv = 0;
+  LBIB_ASSERT_OK(lbib_mesh_get_size(s, a, &nv, nullptr));
+  std::vector<double> x(static_cast<size_t>(3 * nv));
+  LBIB_ASSERT_OK(lbib_mesh_copy_positions(s, a, x.data(), 3 * nv));
+  for (int64_t i = 0; i < nv; ++i) x[size_t(3 * i + 1)] += 1.7;  // the host moves mesh a
+  LBIB_ASSERT_OK(lbib_mesh_set_positions(s, a, x.data(), 3 * nv));
+  steps(4);
+  LBIB_ASSERT_OK(lbib_mesh_remove(s, b));
+  steps(4);
+  LBIB_ASSERT_OK(lbib_mesh_add_sphere(s, c3, 2.5, 2, &c));
+  LBIB_ASSERT_OK(lbib_mesh_set_int(s, c, LBIB_MESH_MODEL, LBIB_MODEL_SKALAK));
+  LBIB_ASSERT_OK(lbib_mesh_set_real(s, c, LBIB_MESH_KS, 1e-3));
+  steps(4);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI4));
+  steps(4);
+  double balance = 1.0;
+  EXPECT_EQ(lbib_sim_get_real(s, LBIB_REPORT_FORCE_BALANCE, &balance), LBIB_OK);
+  EXPECT_LT(balance, 1e-12) << "nz " << nz << ", " << threads << " threads";
+  st.force = s.field(LBIB_FIELD_FORCE);
+  st.velocity = s.field(LBIB_FIELD_VELOCITY);
+  for (int32_t id : {a, c}) {
+    LBIB_ASSERT_OK(lbib_mesh_get_size(s, id, &nv, nullptr));
+    std::vector<double> y(static_cast<size_t>(3 * nv));
+    LBIB_ASSERT_OK(lbib_mesh_copy_positions(s, id, y.data(), 3 * nv));
+    st.x.insert(st.x.end(), y.begin(), y.end());
+  }
+}
+
+TEST(SuspensionCoupling, MidRunChangesAndThinBoxes) {
+  for (int64_t nz : {3, 12}) {
+    State ref;
+    run_with_changes(nz, 1, true, ref);
+    ASSERT_FALSE(HasFatalFailure());
+    for (int threads : {1, 2, 4}) {
+      State inc;
+      run_with_changes(nz, threads, false, inc);
+      ASSERT_FALSE(HasFatalFailure());
+      EXPECT_EQ(ref.force, inc.force) << "nz " << nz << ", " << threads << " threads";
+      EXPECT_EQ(ref.velocity, inc.velocity) << "nz " << nz << ", " << threads << " threads";
+      EXPECT_EQ(ref.x, inc.x) << "nz " << nz << ", " << threads << " threads";
+    }
+  }
+}
+
+}  // namespace
