@@ -419,35 +419,26 @@ void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const doubl
     int64_t x0 = std::max<int64_t>(runs_[size_t(k)].x0, x_lo), x1 = runs_[size_t(k)].x1;
     if (x_hi >= 0) x1 = std::min(x1, x_hi);
     if (x1 <= x0) continue;
+    // A periodic end cell at parity 1: the row pointers with the wrapped offset for
+    // the links that leave the row (no slot arithmetic per population).
+    auto end_cell = [&](int64_t x) {
+      const Real* pe[Q];
+      for (int q = 0; q < Q; ++q) {
+        const int64_t from = x - cx[q];
+        pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
+      }
+      row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, x, x + 1, F, f0, rho, u);
+    };
     if (ends && x0 == 0) {
-      row_end_moments(0, y, z, F, f0, rho, u);
+      end_cell(0);
       ++x0;
     }
     if (ends && x1 == nx && x1 > x0) {
-      row_end_moments(nx - 1, y, z, F, f0, rho, u);
+      end_cell(nx - 1);
       --x1;
     }
     if (x1 > x0) row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, F, f0, rho, u);
   }
-}
-
-// One cell through the general slot mapping (the wrapped end cells of a row).
-template <class Real>
-void Fluid<Real>::row_end_moments(int64_t x, int64_t y, int64_t z, const double* F, const double f0[3],
-                                  double* rho, double* u) const {
-  const Real* p[Q];
-  const auto& gr = grid_;
-  const int64_t G = gr.ghost_cells();
-  auto wrap = [](int64_t v, int64_t len, bool periodic) {
-    return !periodic ? v : (v < 0 ? v + len : (v >= len ? v - len : v));
-  };
-  // Parity 1 on a periodic x axis: population q of x is in slot (opp q, x − c_q), wrapped.
-  for (int q = 0; q < Q; ++q)
-    p[q] = f_.data() + opposite(q) * G +
-           gr.gcell(wrap(x - cx[q], gr.nx, true), wrap(y - cy[q], gr.ny, periodic_[1]),
-                    wrap(z - cz[q], gr.nz, periodic_[2])) -
-           x;
-  row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, p, x, x + 1, F, f0, rho, u);
 }
 
 template <class Real>

@@ -149,8 +149,6 @@ class Fluid {
   template <Collision C, bool HasField>
   bool step_impl(const Relaxation& relax, const double* force, const double body[3], int threads, int64_t& bad);
   int64_t scan_densities(int threads) const;
-  void row_end_moments(int64_t x, int64_t y, int64_t z, const double* F, const double f0[3], double* rho,
-                       double* u) const;
   int64_t first_bad_cell() const;
   int64_t cell_to_ghost(int64_t cell) const {
     const auto& gr = grid_;
