@@ -18,36 +18,15 @@
 #include <cstdlib>
 #include <vector>
 
+#include "bench_capi.hpp"
 #include "lbib/lbib.h"
 
 namespace {
 
+using namespace lbib::bench;
+
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-void check(int32_t st, const char* what) {
-  if (st != LBIB_OK) {
-    std::printf("%s failed: %s\n", what, lbib_last_error());
-    std::exit(1);
-  }
-}
-
-struct Moduli {
-  int model;
-  double ks, kalpha, kb, kv, ka;
-};
-
-// Lattice moduli of an RBC of radius ~4–6 in Krüger-style IBM-LBM blood simulations.
-constexpr Moduli kFull{LBIB_MODEL_SKALAK, 5e-3, 0.1, 1e-3, 1.0, 1.0};
-
-void set_moduli(lbib_sim* s, int32_t id, const Moduli& m) {
-  check(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, m.model), "set model");
-  check(lbib_mesh_set_real(s, id, LBIB_MESH_KS, m.ks), "set ks");
-  check(lbib_mesh_set_real(s, id, LBIB_MESH_KALPHA, m.kalpha), "set kalpha");
-  check(lbib_mesh_set_real(s, id, LBIB_MESH_KB, m.kb), "set kb");
-  check(lbib_mesh_set_real(s, id, LBIB_MESH_KV, m.kv), "set kv");
-  check(lbib_mesh_set_real(s, id, LBIB_MESH_KA, m.ka), "set ka");
 }
 
 // Seconds per eval_forces call, best of 40 short repetitions (short, so that some of

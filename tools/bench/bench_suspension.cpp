@@ -31,26 +31,13 @@
 #include <string>
 #include <vector>
 
+#include "bench_capi.hpp"
 #include "bench_common.hpp"
 #include "lbib/lbib.h"
 
 namespace {
 
 using namespace lbib::bench;
-
-void check(int32_t st, const char* what) {
-  if (st != LBIB_OK) {
-    std::printf("%s failed: %s\n", what, lbib_last_error());
-    std::exit(1);
-  }
-}
-
-struct Moduli {
-  int model;
-  double ks, kalpha, kb, kv, ka;
-};
-// Lattice moduli of RBCs in IBM-LBM blood flow (κS ~ 5e-3 for R = 8 at Ca ~ 0.1).
-constexpr Moduli kFull{LBIB_MODEL_SKALAK, 5e-3, 0.1, 1e-3, 1.0, 1.0};
 
 struct Config {
   int64_t N = 64;
@@ -134,13 +121,7 @@ lbib_sim* build(const Config& c, Parts& info) {
                                dx * (j + 0.5) + shift - 0.11 * ((i + l) % 2), dz * (l + 0.5) + 0.07 * ((j + l) % 3)};
         int32_t id = 0;
         check(lbib_mesh_add_rbc(s, ctr, c.R, c.subdivisions, &id), "add_rbc");
-        const Moduli& m = c.moduli;
-        check(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, m.model), "model");
-        check(lbib_mesh_set_real(s, id, LBIB_MESH_KS, m.ks), "ks");
-        check(lbib_mesh_set_real(s, id, LBIB_MESH_KALPHA, m.kalpha), "kalpha");
-        check(lbib_mesh_set_real(s, id, LBIB_MESH_KB, m.kb), "kb");
-        check(lbib_mesh_set_real(s, id, LBIB_MESH_KV, m.kv), "kv");
-        check(lbib_mesh_set_real(s, id, LBIB_MESH_KA, m.ka), "ka");
+        set_moduli(s, id, c.moduli);
         int64_t nv = 0;
         check(lbib_mesh_get_size(s, id, &nv, nullptr), "size");
         info.nodes += nv;
@@ -213,27 +194,37 @@ int main(int argc, char** argv) {
   // Fluid alone (no meshes: no force field), and the copy bandwidth of this run.
   Config fluid_only = base;
   fluid_only.layers = 0;
-  const double bw = copy_bandwidth(threads);
+  // The copy bandwidth is measured before and after every row and the best kept:
+  // one measurement taken while another process had a core reads low, and the
+  // roofline column would then read above 100 %.
+  double bw = copy_bandwidth(threads);
   const Parts pf = measure(fluid_only, steps, reps);
+  bw = std::max(bw, copy_bandwidth(threads));
   const double lup = 2.0 * 19.0 * sizeof(double);
   // The step with meshes also reads the force field: 3 doubles per cell more.
   const double lup_field = lup + 3.0 * sizeof(double);
+  std::vector<Parts> rows;
+  for (int st : {LBIB_STENCIL_PHI2, LBIB_STENCIL_PHI3, LBIB_STENCIL_PHI4, LBIB_STENCIL_PHI4C}) {
+    Config c = base;
+    c.stencil = st;
+    rows.push_back(measure(c, steps, reps));
+    bw = std::max(bw, copy_bandwidth(threads));
+  }
 
   std::printf("%-26s %7s %9s %10s %10s %9s %10s\n", "case", "threads", "MLUPS", "bytes/LUP", "copy GB/s",
               "roofline", "IBM share");
   std::printf("%-26s %7d %9.1f %10.0f %10.2f %8.0f%% %10s\n", "periodic box, no meshes", threads,
               double(pf.lattice) / pf.step / 1e6, lup, bw / 1e9, 100.0 * (double(pf.lattice) / pf.fluid) / (bw / lup),
               "-");
-  std::vector<Parts> rows;
-  for (int st : {LBIB_STENCIL_PHI2, LBIB_STENCIL_PHI3, LBIB_STENCIL_PHI4, LBIB_STENCIL_PHI4C}) {
-    Config c = base;
-    c.stencil = st;
-    const Parts p = measure(c, steps, reps);
-    rows.push_back(p);
-    const std::string name = std::string("suspension ") + stencil_name(st);
-    std::printf("%-26s %7d %9.1f %10.0f %10.2f %8.0f%% %9.0f%%\n", name.c_str(), threads,
-                double(p.lattice) / p.step / 1e6, lup_field, bw / 1e9,
-                100.0 * (double(p.lattice) / p.fluid) / (bw / lup_field), 100.0 * p.ibm() / p.fluid);
+  {
+    int k = 0;
+    for (int st : {LBIB_STENCIL_PHI2, LBIB_STENCIL_PHI3, LBIB_STENCIL_PHI4, LBIB_STENCIL_PHI4C}) {
+      const Parts& p = rows[size_t(k++)];
+      const std::string name = std::string("suspension ") + stencil_name(st);
+      std::printf("%-26s %7d %9.1f %10.0f %10.2f %8.0f%% %9.0f%%\n", name.c_str(), threads,
+                  double(p.lattice) / p.step / 1e6, lup_field, bw / 1e9,
+                  100.0 * (double(p.lattice) / p.fluid) / (bw / lup_field), 100.0 * p.ibm() / p.fluid);
+    }
   }
   const Parts& p2 = rows[0];
   std::printf("\nsuspension: %lld cells, %lld nodes (%.3f per lattice cell), volume fraction %.1f %%\n",
