@@ -11,8 +11,9 @@
 //   receives its terms in mesh and node order whatever the ranges, so the force
 //   field does not depend on the number of threads;
 // - the force field is not rebuilt every step: the row blocks (a cache line of
-//   cells or more) the last step spread into are marked, and only they are reset to the static field (body force + host
-//   field) before the next spreading (a full rebuild follows any outside change);
+//   cells or more) the last step spread into are marked, and only they are reset
+//   to the static field (body force + host field) before the next spreading (a
+//   full rebuild follows any outside change);
 // - interpolation needs u on the support cells only: u is computed once per step on
 //   the marked blocks (vectorised along the row: cheaper than picking the cells
 //   one by one), and the nodes gather it.
@@ -75,7 +76,7 @@ std::vector<int32_t> spatial_order(const std::vector<double>& x) {
   return order;
 }
 
-void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads) {
+void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads) {
   const int64_t n = grid_.cells(), rows = grid_.ny * grid_.nz, nx = grid_.nx, nz = grid_.nz;
   if (int64_t(row_mark_.size()) != rows) {
     row_mark_.assign(size_t(rows), 0);
@@ -99,7 +100,7 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
   }
   // Either force_ is the static field plus the last spreading on rows marked stamp_
   // (reset those), or it is rebuilt.
-  const bool incremental = force_incremental_ && body_ == last_body_;
+  const bool incremental = force_incremental_;
   if (!incremental) refresh_static_force();
   // (A 32-bit stamp wrapped after 2^32 steps and then skipped the reset; 64 bits
   // do not wrap.)
@@ -108,9 +109,6 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
   // Plane ranges: one per thread while every stencil fits (a node's support then
   // holds each wrapped plane once).
   const int64_t ranges = nz >= 4 ? std::min<int64_t>(nthreads, nz) : 1;
-  const double* host = host_force_.empty() ? nullptr : host_force_.data();
-  const double body[3] = {body_[0], body_[1], body_[2]};
-  (void)nthreads;
 #pragma omp parallel for schedule(static, 1) num_threads(int(ranges)) if (ranges > 1)
   for (int64_t r = 0; r < ranges; ++r) {
     const int64_t z0 = ranges > 1 ? r * nz / ranges : 0, z1 = ranges > 1 ? (r + 1) * nz / ranges : 0;
@@ -119,17 +117,12 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
       const int64_t r0 = ranges > 1 ? z0 * grid_.ny : 0, r1 = ranges > 1 ? z1 * grid_.ny : rows;
       for (int64_t row = r0; row < r1; ++row) {
         if (row_mark_[size_t(row)] != old) continue;
-        double* f = force_.data() + 3 * row * nx;
-        const double* h = host ? host + 3 * row * nx : nullptr;
-        const uint8_t* solid = dom.solid ? dom.solid + row * nx : nullptr;
-        for_each_block(row_bits_[size_t(row)], block_shift_, nx, [&](int64_t x0, int64_t x1) {
-          for (int64_t x = x0; x < x1; ++x)
-            for (int a = 0; a < 3; ++a)
-              f[3 * x + a] = solid && solid[x] ? 0.0 : body[a] + (h ? h[3 * x + a] : 0.0);
-        });
+        for_each_block(row_bits_[size_t(row)], block_shift_, nx,
+                       [&](int64_t x0, int64_t x1) { write_static_force(row * nx + x0, row * nx + x1); });
       }
     }
-    for (const Mesh* m : list) {
+    for (const auto& [id, m] : list) {
+      (void)id;
       if (ranges > 1 && !reaches(m->zlo, m->zhi, z0, z1, nz, dom.periodic[2])) continue;
       ibm::dispatch(stencil_, [&](auto tag) {
         ibm::spread_planes<decltype(tag)::value>(dom, m->x.data(), m->scratch.data(), m->nodes(), m->order.data(),
@@ -140,7 +133,7 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>&
   force_incremental_ = true;
 }
 
-double Simulation::interpolate_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads,
+double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads,
                                       const double* F) {
   const int64_t rows = grid_.ny * grid_.nz, nx = grid_.nx, nm = int64_t(list.size());
   const uint64_t stamp = stamp_;
@@ -161,7 +154,7 @@ double Simulation::interpolate_meshes(const ibm::Domain& dom, const std::vector<
       // Nodes gather it; each mesh writes only its own nodes.
 #pragma omp for schedule(dynamic)
       for (int64_t k = 0; k < nm; ++k) {
-        Mesh& m = *list[size_t(k)];
+        Mesh& m = *list[size_t(k)].second;
         std::swap(m.force, m.scratch);
         m.v.resize(m.x.size());
         ibm::dispatch(stencil_, [&](auto tag) {

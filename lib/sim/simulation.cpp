@@ -240,13 +240,26 @@ void Simulation::refresh_static_force() {
     return;
   }
   const int64_t n = grid_.cells();
-  force_.assign(size_t(3 * n), 0.0);
+  force_.resize(size_t(3 * n));
+  write_static_force(0, n);
+}
+
+// force_ on the cells [c0, c1): body force plus host field on fluid cells, zero on
+// solid ones (the whole field before the first step; the cells spread into, before
+// the next spreading — lib/sim/coupling.cpp).
+void Simulation::write_static_force(int64_t c0, int64_t c1) {
+  double* f = force_.data();
+  const double* h = host_force_.empty() ? nullptr : host_force_.data();
+  const double b[3] = {body_[0], body_[1], body_[2]};
   with_fluid([&](const auto& fl) {
-    for (int64_t c = 0; c < n; ++c) {
-      if (!fl.is_fluid(c)) continue;
-      for (int a = 0; a < 3; ++a)
-        force_[size_t(3 * c + a)] = body_[size_t(a)] + (host_force_.empty() ? 0.0 : host_force_[size_t(3 * c + a)]);
+    const uint8_t* solid = fl.fluid_cells() == grid_.cells() ? nullptr : fl.solid().data();
+    if (!solid && !h) {  // the usual case: a plain fill
+      for (int64_t c = c0; c < c1; ++c)
+        for (int a = 0; a < 3; ++a) f[3 * c + a] = b[a];
+      return;
     }
+    for (int64_t c = c0; c < c1; ++c)
+      for (int a = 0; a < 3; ++a) f[3 * c + a] = solid && solid[c] ? 0.0 : b[a] + (h ? h[3 * c + a] : 0.0);
   });
 }
 
@@ -312,13 +325,9 @@ void Simulation::step_once() {
   };
   const bool active = force_field_active();
   const ibm::Domain dom = domain();
-  std::vector<std::pair<int32_t, Mesh*>> list;
-  std::vector<Mesh*> ptrs;
+  MeshList list;
   list.reserve(meshes_.size());
-  for (auto& [id, m] : meshes_) {
-    list.emplace_back(id, &m);
-    ptrs.push_back(&m);
-  }
+  for (auto& [id, m] : meshes_) list.emplace_back(id, &m);
   const int64_t nm = int64_t(list.size());
   const int nthreads = fluid::resolve_threads(threads_);
   (void)nthreads;  // unused without OpenMP
@@ -370,7 +379,7 @@ void Simulation::step_once() {
   // 2. Spreading, eq. 6.5, on top of the body force and the host field.
   if (active) {
     if (nm > 0)
-      spread_meshes(dom, ptrs, nthreads);
+      spread_meshes(dom, list, nthreads);
     else
       refresh_static_force();
   }
@@ -387,7 +396,7 @@ void Simulation::step_once() {
   lap(3);
   // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6), explicit
   //       Euler (eq. 6.12).
-  const double speed2 = nm > 0 ? interpolate_meshes(dom, ptrs, nthreads, F) : 0.0;
+  const double speed2 = nm > 0 ? interpolate_meshes(dom, list, nthreads, F) : 0.0;
   max_node_speed_ = std::sqrt(speed2);
   ++step_;
   touch();

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fluid/fluid.hpp"
@@ -141,14 +142,16 @@ class Simulation {
   void refuse_after_start(const char* what) const;
   bool force_field_active() const;
   void refresh_static_force();
+  void write_static_force(int64_t c0, int64_t c1);
   void add_model_forces(const Mesh& m, double* F) const;
   void step_once();
   // IBM coupling of the step (lib/sim/coupling.cpp): spreading of every mesh's
   // scratch forces into force_ by z-plane ranges, one per thread; the velocity of
   // the cells spreading wrote; interpolation and the node update (returns the
   // largest squared node speed).
-  void spread_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads);
-  double interpolate_meshes(const ibm::Domain& dom, const std::vector<Mesh*>& list, int nthreads, const double* F);
+  using MeshList = std::vector<std::pair<int32_t, Mesh*>>;  // (id, mesh) in id order
+  void spread_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
+  double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads, const double* F);
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <vector>
 
 #include "lbib/lbib.h"
@@ -16,6 +17,26 @@
   } while (0)
 
 namespace lbib_test {
+
+// True in an AddressSanitizer build (about 12× slower at -O1): the validation
+// tests shorten or skip their most expensive runs there, and say so.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
+// LBIB_LONG_VALIDATION=1 asks for the long variants even where they are skipped.
+inline bool long_validation() {
+  const char* v = std::getenv("LBIB_LONG_VALIDATION");
+  return v && v[0] == '1';
+}
 
 class Sim {
  public:

@@ -108,6 +108,22 @@ std::vector<Box> open_boxes() {
   return v;
 }
 
+// The open boxes and the solid one.
+std::vector<Box> all_boxes() {
+  std::vector<Box> v = open_boxes();
+  v.push_back(make_solid_box());
+  return v;
+}
+
+// A velocity field of standard normal components, 3 per cell.
+std::vector<double> random_field(const Box& b, uint64_t seed) {
+  std::mt19937_64 gen(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<double> u(3 * static_cast<size_t>(b.cells()));
+  for (double& v : u) v = g(gen);
+  return u;
+}
+
 // ---- nodes --------------------------------------------------------------------
 
 struct Nodes {
@@ -283,9 +299,7 @@ TEST(Coupling, NodeStencilInterior) {
 }
 
 TEST(Coupling, NodeStencilMatchesReference) {
-  std::vector<Box> boxes = open_boxes();
-  boxes.push_back(make_solid_box());
-  for (const Box& b : boxes) {
+  for (const Box& b : all_boxes()) {
     SCOPED_TRACE(b.label);
     const Nodes nd = random_nodes(b, 60, 17);
     for_each_stencil([&](auto tag) {
@@ -502,14 +516,9 @@ std::vector<double> interpolate_field(const Box& b, const Nodes& nd, const std::
 // random u, every stencil, periodic, wall and solid boxes; and U_i equals the
 // reference interpolation node by node.
 TEST(Coupling, Adjointness) {
-  std::vector<Box> boxes = open_boxes();
-  boxes.push_back(make_solid_box());
-  for (const Box& b : boxes) {
+  for (const Box& b : all_boxes()) {
     SCOPED_TRACE(b.label);
-    std::mt19937_64 gen(91);
-    std::normal_distribution<double> g(0.0, 1.0);
-    std::vector<double> u(3 * static_cast<size_t>(b.cells()));
-    for (double& v : u) v = g(gen);
+    const std::vector<double> u = random_field(b, 91);
     const Nodes all = random_nodes(b, 150, 37);
     for_each_stencil([&](auto tag) {
       constexpr Stencil S = decltype(tag)::value;
@@ -543,10 +552,8 @@ TEST(Coupling, Adjointness) {
 // its weights sum to 1 exactly — in every box: near walls and solid cells too,
 // because the kept weights are renormalised.
 TEST(Coupling, InterpolateConstantExactly) {
-  std::vector<Box> boxes = open_boxes();
-  boxes.push_back(make_solid_box());
   const double c0[3] = {0.37, -1.25, 2.5};
-  for (const Box& b : boxes) {
+  for (const Box& b : all_boxes()) {
     SCOPED_TRACE(b.label);
     std::vector<double> u(3 * static_cast<size_t>(b.cells()));
     for (size_t k = 0; k < u.size(); ++k) u[k] = c0[k % 3];
@@ -725,9 +732,7 @@ namespace {
 // they run in, every cell receives its terms in node order, so the field equals the
 // serial spread (eq. 6.5) bit for bit; every row written is marked.
 TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
-  std::vector<Box> boxes = open_boxes();
-  boxes.push_back(make_solid_box());
-  for (const Box& b : boxes) {
+  for (const Box& b : all_boxes()) {
     SCOPED_TRACE(b.label);
     for_each_stencil([&](auto tag) {
       constexpr Stencil S = decltype(tag)::value;
@@ -801,14 +806,9 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
 // Interpolation from a velocity array (the simulation's path) equals the callback
 // interpolation bit for bit, in any visiting order.
 TEST(Coupling, InterpolateFromFieldEqualsCallback) {
-  std::vector<Box> boxes = open_boxes();
-  boxes.push_back(make_solid_box());
-  for (const Box& b : boxes) {
+  for (const Box& b : all_boxes()) {
     SCOPED_TRACE(b.label);
-    std::mt19937_64 gen(91);
-    std::normal_distribution<double> g(0.0, 1.0);
-    std::vector<double> u(static_cast<size_t>(3 * b.cells()));
-    for (auto& v : u) v = g(gen);
+    const std::vector<double> u = random_field(b, 91);
     for_each_stencil([&](auto tag) {
       constexpr Stencil S = decltype(tag)::value;
       SCOPED_TRACE(name(S));

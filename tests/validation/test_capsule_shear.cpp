@@ -63,8 +63,9 @@
 //
 // Cost: the default tests take ≈ 490 M cell updates and 15 M node updates: 36 s CPU
 // (72 s wall on the shared 2-core machine) in Release; under AddressSanitizer at -O1
-// only the a = 4 test runs (105 s). LBIB_LONG_VALIDATION=1 adds the converged variant
-// (≈ 4 G cell updates, 19 min measured on the same machine).
+// only the a = 4 test runs (105 s). The converged variant (≈ 4 G cell updates) runs in
+// Release (61 s; 19 min with the first coupling) and under ASan only with
+// LBIB_LONG_VALIDATION=1.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -76,24 +77,10 @@
 
 namespace {
 
+using lbib_test::kSanitized;
+using lbib_test::long_validation;
 using lbib_test::Sim;
 
-bool long_validation() {
-  const char* v = std::getenv("LBIB_LONG_VALIDATION");
-  return v && v[0] == '1';
-}
-
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
 
 constexpr double kRe = 0.1;           // γ̇ a² / ν
 constexpr double kBending = 1e-3;     // Helfrich κ / (Gs a²)
@@ -211,8 +198,9 @@ Case fine(int model, double C) { return {6.0, 4, 1.5, model, C, 0.01, 1.0, 2.0};
 
 TEST(CapsuleShear, TaylorDeformationConvergesToSmallDeformationTheory) {
   if (kSanitized)
-    GTEST_SKIP() << "skipped under AddressSanitizer: the a = 6 runs cost 320 M cell updates; the Release suite runs "
-                    "this test (CapsuleShear.InclinationAndLinearity covers the same code paths at a = 4)";
+    GTEST_SKIP() << "skipped under AddressSanitizer: the a = 6 runs cost 320 M cell updates (5 min at -O1 here, "
+                    "7 s in Release); the Release suite runs this test (CapsuleShear.InclinationAndLinearity covers the "
+                    "same code paths at a = 4)";
   const int models[2] = {LBIB_MODEL_NEO_HOOKEAN, LBIB_MODEL_SKALAK};
   const double Cs[2] = {1.0, 4.0};
   double Dinf[2];
@@ -266,8 +254,9 @@ TEST(CapsuleShear, InclinationAndLinearity) {
 // 6, 8 for the neo-Hookean law (convergence order), Skalak C = 0 (K = Gs, theory +20 %
 // over neo-Hookean) and the confinement effect at a = 4 (H = 7a against 11a).
 TEST(CapsuleShear, LongConvergedVariant) {
-  if (!long_validation())
-    GTEST_SKIP() << "long variant (≈ 4 G cell updates, ≈ 20 min on one core): set LBIB_LONG_VALIDATION=1 to run it";
+  if (kSanitized && !long_validation())
+    GTEST_SKIP() << "long variant (≈ 4 G cell updates: about 1 min in Release, most of an hour under "
+                    "AddressSanitizer): the Release suite runs it; LBIB_LONG_VALIDATION=1 runs it here too";
   const double w0 = 2.0, w1 = 2.0 + 2.0 * M_PI;
   const Case nh4{4.0, 3, 1.0, LBIB_MODEL_NEO_HOOKEAN, 1.0, 0.01, w0, w1};
   const Case nh6{6.0, 4, 1.5, LBIB_MODEL_NEO_HOOKEAN, 1.0, 0.01, w0, w1};

@@ -41,20 +41,11 @@
 
 namespace {
 
+using lbib_test::kSanitized;
+using lbib_test::long_validation;
 using lbib_test::Sim;
 using Mat3 = std::array<std::array<double, 3>, 3>;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
 // 1e4 steps as the brief asks; under AddressSanitizer at -O1 (12× slower) the runs are
 // shortened, which the exact-rest check does not depend on (the state is bit-static)
 // and the relaxation has mostly done by 4000 steps (offset 0.0097, ΔV/V 3e-5 with κV).

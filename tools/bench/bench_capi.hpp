@@ -1,14 +1,19 @@
-// Helpers of the benchmarks that drive the library through the C ABI only: a
+// Helpers of every benchmark (header-only, no OpenMP, C ABI only): a wall clock, a
 // status check that stops the program with the library's message, and the RBC
 // moduli the benchmarks share.
 #pragma once
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 
 #include "lbib/lbib.h"
 
 namespace lbib::bench {
+
+inline double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 inline void check(int32_t st, const char* what) {
   if (st != LBIB_OK) {

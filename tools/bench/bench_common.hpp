@@ -1,4 +1,4 @@
-// Helpers shared by the benchmarks: clocks, the load average, and the machine's
+// Helpers shared by the benchmarks: CPU clock, the load average, and the machine's
 // streaming copy bandwidth measured in the same run (the roofline of a step).
 #pragma once
 
@@ -6,18 +6,15 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 
+#include "bench_capi.hpp"
 #include "fluid/memory.hpp"
 
 namespace lbib::bench {
 
-inline double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // CPU seconds of the whole process (all threads).
 inline double cpu_now() {

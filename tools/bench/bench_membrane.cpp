@@ -12,7 +12,6 @@
 //
 //   lbib_bench_membrane [calls=32]
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -24,10 +23,6 @@
 namespace {
 
 using namespace lbib::bench;
-
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // Seconds per eval_forces call, best of 40 short repetitions (short, so that some of
 // them run without being descheduled on a busy machine).

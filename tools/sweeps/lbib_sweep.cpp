@@ -23,7 +23,7 @@
 //
 //   lbib_sweep --reduced OUTDIR   tiny sizes, same code paths (the ctest; < 1 min)
 //   lbib_sweep --medium  OUTDIR   a few minutes on 2 cores
-//   lbib_sweep --full    OUTDIR   useful sizes (about 15-20 minutes, 1 thread)
+//   lbib_sweep --full    OUTDIR   useful sizes (about 3 minutes, 1 thread)
 //   options: --threads N (OpenMP threads per simulation, default 1: timings of
 //            small grids are then comparable), --only a,b (sweep names)
 // Exit status: 0 when every run ended as expected (ok, stable/unstable,
@@ -42,6 +42,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lbib/lbib.h"
@@ -164,6 +165,19 @@ struct Row {
   int64_t trip_step = -1;
   std::string detail;
 
+  // The identifying columns of a point; the rest is filled by the run.
+  static Row point(std::string sweep, std::string observable, std::string stencil, std::string collision,
+                   double resolution, double tau) {
+    Row r;
+    r.sweep = std::move(sweep);
+    r.observable = std::move(observable);
+    r.stencil = std::move(stencil);
+    r.collision = std::move(collision);
+    r.resolution = resolution;
+    r.tau = tau;
+    return r;
+  }
+
   void timing(const Stepper& t, int64_t ncells) {
     steps = t.steps;
     cells = ncells;
@@ -271,6 +285,27 @@ std::string first_words(const std::string& msg, size_t n = 240) {
   return msg.size() > n ? msg.substr(0, n) : msg;
 }
 
+// What tripped, from the library's LBIB_EUNSTABLE message.
+std::string trip_reason(const std::string& msg) {
+  if (msg.find("not finite or not positive") != std::string::npos) return "non-finite density";
+  if (msg.find("Mach number") != std::string::npos) return "density/Mach guard";
+  if (msg.find("lattice units in step") != std::string::npos) return "node speed guard";
+  if (msg.find("stretched by") != std::string::npos) return "stretch guard";
+  if (msg.find("inside out") != std::string::npos) return "inverted triangle";
+  if (msg.find("not finite") != std::string::npos) return "non-finite mesh";
+  return "other";
+}
+
+// The row of a stability run that the guards stopped after t's steps: status, the
+// step it tripped at (also the value), what tripped and the library's words.
+void mark_tripped(Row& r, const Stepper& t) {
+  const std::string msg = lbib_last_error();
+  r.status = "unstable";
+  r.trip_step = t.steps;
+  r.value = double(t.steps);
+  r.detail = trip_reason(msg) + ": " + first_words(msg, 160);
+}
+
 // ---------------------------------------------------------------------------
 // Sizes of one mode.
 
@@ -376,12 +411,7 @@ void sweep_taylor_green(const Config& cfg, Csv& csv) {
   for (double tau : cfg.tg_tau)
     for (int coll : kCollisions)
       for (int64_t N : cfg.tg_N) {
-        Row base;
-        base.sweep = "taylor_green";
-        base.observable = "decay_rate";
-        base.collision = collision_name(coll);
-        base.resolution = double(N);
-        base.tau = tau;
+        Row base = Row::point("taylor_green", "decay_rate", "none", collision_name(coll), double(N), tau);
         guarded(csv, base, [&](Row& r) {
           Sim s(N, N, 1, cfg.threads);
           r.cells = s.cells();
@@ -445,12 +475,7 @@ void sweep_poiseuille(const Config& cfg, Csv& csv) {
   for (int coll : kCollisions)
     for (double tau : cfg.pois_tau)
       for (int64_t H : cfg.pois_H) {
-        Row base;
-        base.sweep = "poiseuille";
-        base.observable = "velocity_profile";
-        base.collision = collision_name(coll);
-        base.resolution = double(H);
-        base.tau = tau;
+        Row base = Row::point("poiseuille", "velocity_profile", "none", collision_name(coll), double(H), tau);
         guarded(csv, base, [&](Row& r) {
           Sim s(2, H, 1, cfg.threads);
           r.cells = s.cells();
@@ -516,13 +541,7 @@ double hasimoto_K(double c) { return 1.0 - 1.7601 * std::cbrt(c) + c - 1.5593 * 
 void sweep_sphere(const Config& cfg, Csv& csv) {
   for (int sten : kStencils)
     for (double a : cfg.sphere_a) {
-      Row base;
-      base.sweep = "sphere_drag";
-      base.observable = "hydrodynamic_radius";
-      base.stencil = stencil_name(sten);
-      base.collision = "trt";
-      base.resolution = a;
-      base.tau = 1.0;
+      Row base = Row::point("sphere_drag", "hydrodynamic_radius", stencil_name(sten), "trt", a, 1.0);
       guarded(csv, base, [&](Row& r) {
         const int64_t L = std::lround(4.0 * a);
         Sim s(L, L, L, cfg.threads);
@@ -603,13 +622,7 @@ void sweep_sphere(const Config& cfg, Csv& csv) {
 void sweep_capsule(const Config& cfg, Csv& csv) {
   for (int sten : kStencils)
     for (double a : cfg.capsule_a) {
-      Row base;
-      base.sweep = "capsule_shear";
-      base.observable = "taylor_deformation";
-      base.stencil = stencil_name(sten);
-      base.collision = "trt";
-      base.resolution = a;
-      base.tau = 1.0;
+      Row base = Row::point("capsule_shear", "taylor_deformation", stencil_name(sten), "trt", a, 1.0);
       guarded(csv, base, [&](Row& r) {
         const int64_t L = std::lround(5.0 * a);
         Sim s(L, L, L, cfg.threads);
@@ -673,27 +686,13 @@ void sweep_capsule(const Config& cfg, Csv& csv) {
 // steps, no rollback copy; record whether LBIB_EUNSTABLE tripped, at which step
 // and what tripped.
 
-std::string trip_reason(const std::string& msg) {
-  if (msg.find("not finite or not positive") != std::string::npos) return "non-finite density";
-  if (msg.find("Mach number") != std::string::npos) return "density/Mach guard";
-  if (msg.find("lattice units in step") != std::string::npos) return "node speed guard";
-  if (msg.find("stretched by") != std::string::npos) return "stretch guard";
-  if (msg.find("inside out") != std::string::npos) return "inverted triangle";
-  if (msg.find("not finite") != std::string::npos) return "non-finite mesh";
-  return "other";
-}
 
 void sweep_stability(const Config& cfg, Csv& csv) {
   const int64_t N = cfg.stab_N;
   for (int coll : kCollisions)
     for (double tau : cfg.stab_tau)
       for (double U : cfg.stab_U) {
-        Row base;
-        base.sweep = "stability_map";
-        base.observable = "shear_layer";
-        base.collision = collision_name(coll);
-        base.resolution = double(N);
-        base.tau = tau;
+        Row base = Row::point("stability_map", "shear_layer", "none", collision_name(coll), double(N), tau);
         base.params = Params()("U", U)("Re", U * double(N) / ((tau - 0.5) / 3.0))(
                           "max_steps", double(cfg.stab_steps))
                           .str();
@@ -720,11 +719,7 @@ void sweep_stability(const Config& cfg, Csv& csv) {
           const int32_t st = t.step(s, cfg.stab_steps);
           r.timing(t, s.cells());
           if (st == LBIB_EUNSTABLE) {
-            const std::string msg = lbib_last_error();
-            r.status = "unstable";
-            r.trip_step = t.steps;
-            r.value = double(t.steps);
-            r.detail = trip_reason(msg) + ": " + first_words(msg, 160);
+            mark_tripped(r, t);
             return;
           }
           check(st, "lbib_sim_step");
@@ -765,13 +760,7 @@ void sweep_membrane(const Config& cfg, Csv& csv) {
     }
     for (double tau : cfg.mem_tau)
       for (double ks : cfg.mem_ks) {
-        Row base;
-        base.sweep = "membrane_stiffness";
-        base.observable = "capsule_at_rest";
-        base.stencil = stencil_name(sten);
-        base.collision = "trt";
-        base.resolution = 4.4;
-        base.tau = tau;
+        Row base = Row::point("membrane_stiffness", "capsule_at_rest", stencil_name(sten), "trt", 4.4, tau);
         const double nu = (tau - 0.5) / 3.0;
         base.params = Params()("ks", ks)("ks_over_nu", ks / nu)("subdivisions", double(k))(
                           "nodes", double(nv))("max_steps", double(cfg.mem_steps))
@@ -800,11 +789,7 @@ void sweep_membrane(const Config& cfg, Csv& csv) {
           r.timing(t, s.cells());
           r.params = base.params + Params()("edge", edge)("v1", v1).str().insert(0, ";");
           if (st == LBIB_EUNSTABLE) {
-            const std::string msg = lbib_last_error();
-            r.status = "unstable";
-            r.trip_step = t.steps;
-            r.value = double(t.steps);
-            r.detail = trip_reason(msg) + ": " + first_words(msg, 160);
+            mark_tripped(r, t);
             return;
           }
           check(st, "lbib_sim_step");
