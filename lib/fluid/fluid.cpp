@@ -400,6 +400,18 @@ inline void row_moments_unpack(std::integer_sequence<int, I...> seq, const Real*
 template <class Real>
 void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
                               int64_t x_lo, int64_t x_hi) const {
+  row_moments_at(parity_, y, z, F, f0, rho, u, x_lo, x_hi);
+}
+
+template <class Real>
+void Fluid<Real>::new_row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
+                                  int64_t x_lo, int64_t x_hi) const {
+  row_moments_at(parity_ ^ 1, y, z, F, f0, rho, u, x_lo, x_hi);
+}
+
+template <class Real>
+void Fluid<Real>::row_moments_at(int parity, int64_t y, int64_t z, const double* F, const double f0[3], double* rho,
+                                 double* u, int64_t x_lo, int64_t x_hi) const {
   const auto& gr = grid_;
   const int64_t G = gr.ghost_cells(), nx = gr.nx;
   auto wrap = [](int64_t v, int64_t len, bool periodic) {
@@ -409,11 +421,11 @@ void Fluid<Real>::row_moments(int64_t y, int64_t z, const double* F, const doubl
   // the periodic end cells are done apart; walls live in the ghost layer).
   const Real* p[Q];
   for (int q = 0; q < Q; ++q)
-    p[q] = parity_ == 0 ? f_.data() + q * G + gr.gcell(0, y, z)
+    p[q] = parity == 0 ? f_.data() + q * G + gr.gcell(0, y, z)
                         : f_.data() + opposite(q) * G +
                               gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
                               cx[q];
-  const bool ends = parity_ == 1 && periodic_[0];
+  const bool ends = parity == 1 && periodic_[0];
   const int64_t r = y + gr.ny * z;
   for (int64_t k = run_begin_[size_t(r)]; k < run_begin_[size_t(r + 1)]; ++k) {
     int64_t x0 = std::max<int64_t>(runs_[size_t(k)].x0, x_lo), x1 = runs_[size_t(k)].x1;
@@ -541,6 +553,12 @@ int64_t Fluid<Real>::scan_densities(int threads) const {
 
 template <class Real>
 int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const double body[3], int threads) {
+  return step(relax, force, body, threads, nullptr);
+}
+
+template <class Real>
+int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const double body[3], int threads,
+                          PlaneHook* hook) {
   if (f_.data() != placed_) {
     // Populations replaced from outside (a checkpoint): move them to huge pages once.
     std::vector<Real> moved;
@@ -560,11 +578,11 @@ int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const do
   bool sus;
   const bool mrt = relax.collision == Collision::MRT;
   if (force != nullptr)
-    sus = mrt ? step_impl<Collision::MRT, true>(relax, force, body, threads, bad)
-              : step_impl<Collision::TRT, true>(relax, force, body, threads, bad);
+    sus = mrt ? step_impl<Collision::MRT, true>(relax, force, body, threads, hook, bad)
+              : step_impl<Collision::TRT, true>(relax, force, body, threads, hook, bad);
   else
-    sus = mrt ? step_impl<Collision::MRT, false>(relax, force, body, threads, bad)
-              : step_impl<Collision::TRT, false>(relax, force, body, threads, bad);
+    sus = mrt ? step_impl<Collision::MRT, false>(relax, force, body, threads, hook, bad)
+              : step_impl<Collision::TRT, false>(relax, force, body, threads, hook, bad);
   parity_ ^= 1;
   suspect_ = sus;
   // A bad density here escaped the bounds of the last step (it cannot unless the
@@ -575,7 +593,7 @@ int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const do
 template <class Real>
 template <Collision C, bool HasField>
 bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const double body[3], int threads,
-                            int64_t& bad_cell) {
+                            PlaneHook* hook, int64_t& bad_cell) {
   const auto& gr = grid_;
   const int64_t G = gr.ghost_cells();
   const int64_t nx = gr.nx, ny = gr.ny, nz = gr.nz, rows = ny * nz;
@@ -634,8 +652,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
               A + opposite(q) * G + gr.gcell(xi, wrap(y - cy[q], ny, py), wrap(z - cz[q], nz, pz)), 1, 3);
         }
     };
-#pragma omp for schedule(dynamic, chunk)
-    for (int64_t r = 0; r < rows; ++r) {
+    auto row = [&](int64_t r) {
       const int64_t y = r % ny, z = r / ny;
       prefetch_row(r + 1);
       Real* p[Q];
@@ -708,6 +725,26 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
           for (int64_t x = runs_[size_t(j)].x0; x < runs_[size_t(j)].x1; ++x)
             if (bad_density(rho_buf[size_t(x)])) first_bad = std::min(first_bad, x + nx * r);
       }
+    };
+    if (!hook) {
+#pragma omp for schedule(dynamic, chunk)
+      for (int64_t r = 0; r < rows; ++r) row(r);
+    } else {
+      // One slab of planes per thread, stepped in order; plane z − 1 is final once
+      // planes z − 2 … z are stepped (each of its slots is written by one neighbour).
+      int nt = 1, t = 0;
+#ifdef _OPENMP
+      nt = omp_get_num_threads();
+      t = omp_get_thread_num();
+#endif
+      const int64_t z0 = t * nz / nt, z1 = (t + 1) * nz / nt;
+      for (int64_t z = z0; z < z1; ++z) {
+        for (int64_t r = z * ny; r < (z + 1) * ny; ++r) row(r);
+        if (z - 1 > z0) hook->plane(z - 1, z0, z1);
+      }
+#pragma omp barrier
+      if (z1 > z0) hook->plane(z0, z0, z1);
+      if (z1 - 1 > z0) hook->plane(z1 - 1, z0, z1);
     }
   }
   bad_cell = first_bad == std::numeric_limits<int64_t>::max() ? -1 : first_bad;

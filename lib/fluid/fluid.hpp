@@ -80,6 +80,24 @@ struct Relaxation {
 // Kinematic viscosity of the lattice fluid for a relaxation time τ.
 inline double viscosity(double tau) { return (tau - 0.5) / 3.0; }
 
+// Told, during a step (Fluid::step with a hook), of each z plane whose populations
+// at the new time are final, while they are still in the caches: the step then
+// gives each thread one slab [z0, z1) of planes (instead of rows handed out
+// dynamically) and calls plane(z, z0, z1) on that thread for every plane z of its
+// slab exactly once. The planes strictly inside the slab come in increasing order,
+// each as soon as the plane above it is stepped; the slab's first and last planes
+// (whose neighbours other threads step) come after every thread has finished
+// stepping. Inside the call, Fluid::new_row_moments() reads the new state; nothing
+// may step or write the populations. (The immersed boundary coupling computes
+// u(t+1) and gathers it at the nodes here: one pass over the lattice instead of
+// two, lib/sim/coupling.cpp.)
+struct PlaneHook {
+  virtual void plane(int64_t z, int64_t z0, int64_t z1) = 0;
+
+ protected:
+  ~PlaneHook() = default;
+};
+
 template <class Real>
 class Fluid {
  public:
@@ -109,6 +127,10 @@ class Fluid {
   // cheap test fails does the next step scan the densities before writing.)
   int64_t step(const Relaxation& relax, const double* force, const double body[3], int threads);
 
+  // The same, telling `hook` of each plane of the new state as it becomes final
+  // (PlaneHook above); nullptr: the step above.
+  int64_t step(const Relaxation& relax, const double* force, const double body[3], int threads, PlaneHook* hook);
+
   // Density and velocity u = (Σ f c + F/2)/ρ of interior cell `cell`.
   void moments(int64_t cell, const double F[3], double& rho, double u[3]) const;
   // ρ and u as moments() for every fluid cell of row (y, z), into rho[x] and
@@ -119,6 +141,9 @@ class Fluid {
   // Only the cells [x_lo, x_hi) of the row if given (rho, u and F still indexed by x).
   void row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
                    int64_t x_lo = 0, int64_t x_hi = -1) const;
+  // row_moments() of the state a step in progress is writing, for a PlaneHook.
+  void new_row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
+                       int64_t x_lo = 0, int64_t x_hi = -1) const;
   // The same for the whole lattice (rho: 1 per cell, u: 3 per cell, each may be
   // nullptr; F: 3 per cell or nullptr); solid cells get ρ = 0 and u = 0.
   void macroscopic(const double* F, const double f0[3], double* rho, double* u, int threads) const;
@@ -147,7 +172,10 @@ class Fluid {
  private:
   void rebuild_flags();
   template <Collision C, bool HasField>
-  bool step_impl(const Relaxation& relax, const double* force, const double body[3], int threads, int64_t& bad);
+  bool step_impl(const Relaxation& relax, const double* force, const double body[3], int threads, PlaneHook* hook,
+                 int64_t& bad);
+  void row_moments_at(int parity, int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
+                      int64_t x_lo, int64_t x_hi) const;
   int64_t scan_densities(int threads) const;
   int64_t first_bad_cell() const;
   int64_t cell_to_ghost(int64_t cell) const {

@@ -19,7 +19,9 @@
 //   one by one), and the nodes gather it.
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <type_traits>
 
 #include "fluid/memory.hpp"
 #include "fluid/parallel.hpp"
@@ -133,42 +135,137 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int
   force_incremental_ = true;
 }
 
-double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads,
-                                      const double* F) {
-  const int64_t rows = grid_.ny * grid_.nz, nx = grid_.nx, nm = int64_t(list.size());
-  const uint64_t stamp = stamp_;
+namespace {
+
+// The coupling's part of a fluid step (fluid::PlaneHook): on each plane as it
+// becomes final, u(t+1) with the half-force shift on the row blocks spreading
+// marked, and then the gather at the nodes of every mesh whose support planes all
+// lie strictly inside the calling thread's slab and end at this plane (their u was
+// computed by this thread a few planes ago: it is still in the caches). The other
+// meshes (across a slab boundary or the periodic seam) are left for after the step.
+template <class FluidT, ibm::Stencil S>
+struct PlaneGather final : fluid::PlaneHook {
+  using K = ibm::Kernel<S>;
+  const FluidT& fl;
+  const ibm::Domain& dom;
+  const std::vector<std::pair<int32_t, Mesh*>>& list;
+  const double* F;
+  const double* body;
+  const uint64_t* mark;
+  const uint64_t* bits;
+  uint64_t stamp;
+  int shift;
+  double* u;
+  uint8_t* gathered;
+  // Meshes by the last support plane: by_top[first[z] .. first[z + 1]) end at plane z
+  // with their first support plane in bottom[]; meshes that wrap are not listed.
+  std::vector<int32_t> by_top, first;
+  std::vector<int64_t> bottom;
+  // Seconds in plane() per thread (a cache line each).
+  struct alignas(64) Clock {
+    double s = 0.0;
+  };
+  std::vector<Clock> clock;
+  int team = 1;  // threads of the step
+
+  PlaneGather(const FluidT& fl_, const ibm::Domain& d, const std::vector<std::pair<int32_t, Mesh*>>& l,
+              const double* F_, const double* body_, const uint64_t* mark_, const uint64_t* bits_, uint64_t stamp_,
+              int shift_, double* u_, uint8_t* gathered_, int nthreads)
+      : fl(fl_), dom(d), list(l), F(F_), body(body_), mark(mark_), bits(bits_), stamp(stamp_), shift(shift_), u(u_),
+        gathered(gathered_), clock(size_t(nthreads)) {
+    const int64_t nz = dom.n[2], nm = int64_t(list.size());
+    std::vector<int64_t> top(size_t(nm), -1);
+    bottom.assign(size_t(nm), -1);
+    first.assign(size_t(nz + 1), 0);
+    for (int64_t k = 0; k < nm; ++k) {
+      const Mesh& m = *list[size_t(k)].second;
+      // Kernel::first is monotone: every node's support lies in these planes.
+      int64_t b = K::first(m.zlo), t = K::first(m.zhi) + K::width - 1;
+      if (dom.periodic[2]) {
+        const int64_t w = ((b % nz) + nz) % nz;
+        t += w - b;
+        b = w;
+      }
+      if (b < 0 || t >= nz) continue;
+      bottom[size_t(k)] = b;
+      top[size_t(k)] = t;
+      ++first[size_t(t + 1)];
+    }
+    for (int64_t z = 0; z < nz; ++z) first[size_t(z + 1)] += first[size_t(z)];
+    by_top.assign(size_t(first[size_t(nz)]), 0);
+    std::vector<int32_t> fill(first.begin(), first.end() - 1);
+    for (int64_t k = 0; k < nm; ++k)
+      if (top[size_t(k)] >= 0) by_top[size_t(fill[size_t(top[size_t(k)])]++)] = int32_t(k);
+  }
+
+  void plane(int64_t z, int64_t z0, int64_t z1) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int64_t nx = dom.n[0], ny = dom.n[1];
+    for (int64_t y = 0; y < ny; ++y) {
+      const int64_t row = y + ny * z;
+      if (mark[row] != stamp) continue;
+      for_each_block(bits[row], shift, nx, [&](int64_t x0, int64_t x1) {
+        fl.new_row_moments(y, z, F + 3 * row * nx, body, nullptr, u + 3 * row * nx, x0, x1);
+      });
+    }
+    for (int32_t j = first[size_t(z)]; j < first[size_t(z + 1)]; ++j) {
+      const int32_t k = by_top[size_t(j)];
+      if (bottom[size_t(k)] <= z0 || z >= z1 - 1) continue;
+      Mesh& m = *list[size_t(k)].second;
+      ibm::interpolate_field<S>(dom, m.x.data(), m.nodes(), m.order.data(), u, m.v.data());
+      gathered[k] = 1;
+    }
+    int t = 0;
+#ifdef _OPENMP
+    t = omp_get_thread_num();
+    if (t == 0) team = omp_get_num_threads();
+#endif
+    clock[size_t(t)].s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+};
+
+}  // namespace
+
+int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, const double* F,
+                                       double& coupling_seconds) {
+  gathered_.assign(list.size(), 0);
+  for (const auto& [id, m] : list) {
+    (void)id;
+    m->v.resize(m->x.size());
+  }
+  return with_fluid([&](auto& fl) {
+    return ibm::dispatch(stencil_, [&](auto tag) {
+      PlaneGather<std::decay_t<decltype(fl)>, decltype(tag)::value> hook(
+          fl, dom, list, F, body_.data(), row_mark_.data(), row_bits_.data(), stamp_, block_shift_, ucache_.data(),
+          gathered_.data(), nthreads);
+      const int64_t bad = fl.step(relax_, F, body_.data(), threads_, &hook);
+      double sum = 0.0;
+      for (const auto& c : hook.clock) sum += c.s;
+      coupling_seconds = sum / double(hook.team);
+      return bad;
+    });
+  });
+}
+
+double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads) {
+  const int64_t nm = int64_t(list.size());
   double speed2 = 0.0;
   (void)nthreads;
-  with_fluid([&](const auto& fl) {
-#pragma omp parallel num_threads(nthreads) reduction(max : speed2)
-    {
-      // u(t+1) with the half-force shift on every cell spread into this step.
-#pragma omp for schedule(dynamic, 16)
-      for (int64_t row = 0; row < rows; ++row) {
-        if (row_mark_[size_t(row)] != stamp) continue;
-        for_each_block(row_bits_[size_t(row)], block_shift_, nx, [&](int64_t x0, int64_t x1) {
-          fl.row_moments(row % grid_.ny, row / grid_.ny, F + 3 * row * nx, body_.data(), nullptr,
-                         &ucache_[size_t(3 * row * nx)], x0, x1);
-        });
-      }
-      // Nodes gather it; each mesh writes only its own nodes.
-#pragma omp for schedule(dynamic)
-      for (int64_t k = 0; k < nm; ++k) {
-        Mesh& m = *list[size_t(k)].second;
-        std::swap(m.force, m.scratch);
-        m.v.resize(m.x.size());
-        ibm::dispatch(stencil_, [&](auto tag) {
-          ibm::interpolate_field<decltype(tag)::value>(dom, m.x.data(), m.nodes(), m.order.data(), ucache_.data(),
-                                                      m.v.data());
-        });
-        for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];
-        for (int64_t i = 0; i < m.nodes(); ++i) {
-          const double* v = &m.v[size_t(3 * i)];
-          speed2 = std::max(speed2, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        }
-      }
+#pragma omp parallel for schedule(dynamic) num_threads(nthreads) reduction(max : speed2)
+  for (int64_t k = 0; k < nm; ++k) {
+    Mesh& m = *list[size_t(k)].second;
+    std::swap(m.force, m.scratch);
+    if (!gathered_[size_t(k)])
+      ibm::dispatch(stencil_, [&](auto tag) {
+        ibm::interpolate_field<decltype(tag)::value>(dom, m.x.data(), m.nodes(), m.order.data(), ucache_.data(),
+                                                    m.v.data());
+      });
+    for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];
+    for (int64_t i = 0; i < m.nodes(); ++i) {
+      const double* v = &m.v[size_t(3 * i)];
+      speed2 = std::max(speed2, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     }
-  });
+  }
   return speed2;
 }
 

@@ -386,7 +386,9 @@ void Simulation::step_once() {
   lap(2);
   // 3. Collision with Guo forcing, streaming, boundaries.
   const double* F = active ? force_.data() : nullptr;
-  const int64_t bad_cell = with_fluid([&](auto& fl) { return fl.step(relax_, F, body_.data(), threads_); });
+  double coupling_seconds = 0.0;
+  const int64_t bad_cell = nm > 0 ? fluid_step_coupled(dom, list, nthreads, F, coupling_seconds)
+                                  : with_fluid([&](auto& fl) { return fl.step(relax_, F, body_.data(), threads_); });
   if (bad_cell >= 0) {
     const int64_t x = bad_cell % grid_.nx, y = (bad_cell / grid_.nx) % grid_.ny, z = bad_cell / (grid_.nx * grid_.ny);
     fail(LBIB_EUNSTABLE, "density is not finite or not positive at cell (", x, ", ", y, ", ", z, ") at step ", step_,
@@ -394,9 +396,12 @@ void Simulation::step_once() {
   }
   last_body_ = body_;
   lap(3);
+  // (The coupling's share of the fluid step is interpolation's.)
+  time_[3] -= coupling_seconds;
+  time_[4] += coupling_seconds;
   // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6), explicit
-  //       Euler (eq. 6.12).
-  const double speed2 = nm > 0 ? interpolate_meshes(dom, list, nthreads, F) : 0.0;
+  //       Euler (eq. 6.12): the meshes not gathered during the fluid step.
+  const double speed2 = nm > 0 ? interpolate_meshes(dom, list, nthreads) : 0.0;
   max_node_speed_ = std::sqrt(speed2);
   ++step_;
   touch();

@@ -146,12 +146,17 @@ class Simulation {
   void add_model_forces(const Mesh& m, double* F) const;
   void step_once();
   // IBM coupling of the step (lib/sim/coupling.cpp): spreading of every mesh's
-  // scratch forces into force_ by z-plane ranges, one per thread; the velocity of
-  // the cells spreading wrote; interpolation and the node update (returns the
-  // largest squared node speed).
+  // scratch forces into force_ by z-plane ranges, one per thread; the fluid step,
+  // during which the velocity of the cells spreading wrote is computed plane by
+  // plane and gathered at the nodes of the meshes whose planes one thread stepped
+  // (returns the fluid's bad cell or -1, and the seconds the threads spent in the
+  // coupling, averaged over the threads); interpolation of the other meshes and the
+  // node update (returns the largest squared node speed).
   using MeshList = std::vector<std::pair<int32_t, Mesh*>>;  // (id, mesh) in id order
   void spread_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
-  double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads, const double* F);
+  int64_t fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, const double* F,
+                             double& coupling_seconds);
+  double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;
@@ -180,6 +185,7 @@ class Simulation {
   int block_shift_ = 3;
   uint64_t stamp_ = 0;
   std::vector<double> ucache_;
+  std::vector<uint8_t> gathered_;  // per mesh of the step: interpolated during the fluid step
   bool force_incremental_ = false;
   // Wall-clock seconds per part of the step, summed over all steps
   // (LBIB_REPORT_TIME_*): step, forces, spreading, fluid, interpolation, guards.

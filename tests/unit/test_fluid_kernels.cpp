@@ -8,6 +8,7 @@
 // (both AA parities), one and two threads.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -356,5 +357,91 @@ void row_moments_match() {
 
 TEST(FluidKernels, RowMomentsEqualCellMomentsDouble) { row_moments_match<double>(); }
 TEST(FluidKernels, RowMomentsEqualCellMomentsFloat) { row_moments_match<float>(); }
+
+}  // namespace
+
+namespace {
+
+// A step with a PlaneHook is the step without one (bitwise), calls the hook once per
+// plane, on slabs that tile the z axis, the planes inside a slab in increasing
+// order; and what new_row_moments() reads in the hook is row_moments() of the state
+// after the step, for any number of threads (also more threads than planes).
+struct RecordingHook final : PlaneHook {
+  const Fluid<double>* fl = nullptr;
+  const double* F = nullptr;
+  const double* body = nullptr;
+  std::vector<std::atomic<int>> calls;
+  std::vector<int64_t> slab0, slab1, prev;  // per plane: the slab, and the plane called before on that slab
+  std::vector<double> u;
+  explicit RecordingHook(const Grid& g)
+      : calls(size_t(g.nz)), slab0(size_t(g.nz), -1), slab1(size_t(g.nz), -1), prev(size_t(g.nz), -2),
+        u(size_t(3 * g.cells()), -9.0) {}
+  std::vector<int64_t> last_inside = std::vector<int64_t>(64, -1);  // per slab start
+  void plane(int64_t z, int64_t z0, int64_t z1) override {
+    const Grid& g = fl->grid();
+    ++calls[size_t(z)];
+    slab0[size_t(z)] = z0;
+    slab1[size_t(z)] = z1;
+    if (z > z0 && z < z1 - 1) {
+      prev[size_t(z)] = last_inside[size_t(z0)];
+      last_inside[size_t(z0)] = z;
+    }
+    for (int64_t y = 0; y < g.ny; ++y) {
+      const int64_t row = y + g.ny * z;
+      fl->new_row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, body, nullptr, &u[size_t(3 * g.nx * row)]);
+    }
+  }
+};
+
+TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
+  std::vector<Scene> all = scenes();
+  // Parallel with slabs of one or two planes (periodic, and walled in z).
+  all.push_back({{80, 64, 4}, {}, 0.0, true, "parallel-thin-periodic"});
+  {
+    Scene c{{64, 64, 5}, {}, 0.02, true, "parallel-thin-walls"};
+    c.faces[4] = wall();
+    c.faces[5] = moving(0.02, 0, 0);
+    all.push_back(c);
+  }
+  for (const Scene& s : all) {
+    for (int threads : {1, 2, 3, 4}) {
+      Pair<double> p(s, 91u + unsigned(threads));
+      const Relaxation r = relaxation(Collision::TRT, 0.8);
+      const double* F = p.force.empty() ? nullptr : p.force.data();
+      const Grid& g = s.grid;
+      for (int k = 0; k < 2; ++k) {  // both parities
+        Fluid<double> plain = p.opt;
+        RecordingHook h(g);
+        h.fl = &p.opt;
+        h.F = F;
+        h.body = p.body;
+        ASSERT_EQ(p.opt.step(r, F, p.body, threads, &h), -1);
+        ASSERT_EQ(plain.step(r, F, p.body, threads), -1);
+        ASSERT_EQ(p.opt.populations(), plain.populations()) << s.name << ", threads " << threads;
+        int bad = 0;
+        for (int64_t z = 0; z < g.nz; ++z) {
+          bad += h.calls[size_t(z)] != 1;
+          // The slabs tile [0, nz): a plane's slab holds it; consecutive slabs meet.
+          bad += !(h.slab0[size_t(z)] <= z && z < h.slab1[size_t(z)]);
+          if (z > 0) bad += h.slab0[size_t(z)] != h.slab0[size_t(z - 1)] && h.slab0[size_t(z)] != h.slab1[size_t(z - 1)];
+          // Inside a slab: in order, each right after the one below.
+          if (z > h.slab0[size_t(z)] && z < h.slab1[size_t(z)] - 1)
+            bad += h.prev[size_t(z)] != (z - 1 > h.slab0[size_t(z)] ? z - 1 : -1);
+        }
+        EXPECT_EQ(bad, 0) << s.name << ", threads " << threads;
+        int mismatches = 0;
+        std::vector<double> after(size_t(3 * g.nx), 0.0);
+        for (int64_t z = 0; z < g.nz; ++z)
+          for (int64_t y = 0; y < g.ny; ++y) {
+            const int64_t row = y + g.ny * z;
+            std::fill(after.begin(), after.end(), -9.0);
+            p.opt.row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, p.body, nullptr, after.data());
+            for (int64_t i = 0; i < 3 * g.nx; ++i) mismatches += h.u[size_t(3 * g.nx * row + i)] != after[size_t(i)];
+          }
+        EXPECT_EQ(mismatches, 0) << s.name << ", threads " << threads << ", step " << k;
+      }
+    }
+  }
+}
 
 }  // namespace
