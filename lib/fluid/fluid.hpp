@@ -91,7 +91,13 @@ inline double viscosity(double tau) { return (tau - 0.5) / 3.0; }
 // may step or write the populations. (The immersed boundary coupling computes
 // u(t+1) and gathers it at the nodes here: one pass over the lattice instead of
 // two, lib/sim/coupling.cpp.)
+//
+// Before a thread steps its slab, begin(z0, z1); before it steps plane z,
+// before(z, z0, z1): these may write the rows of the force field of the planes of
+// the slab not yet stepped (the step reads a plane's force rows when it steps it).
 struct PlaneHook {
+  virtual void begin(int64_t z0, int64_t z1) { (void)z0, (void)z1; }
+  virtual void before(int64_t z, int64_t z0, int64_t z1) { (void)z, (void)z0, (void)z1; }
   virtual void plane(int64_t z, int64_t z0, int64_t z1) = 0;
 
  protected:

@@ -21,6 +21,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <type_traits>
 
 #include "fluid/memory.hpp"
@@ -78,8 +79,8 @@ std::vector<int32_t> spatial_order(const std::vector<double>& x) {
   return order;
 }
 
-void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads) {
-  const int64_t n = grid_.cells(), rows = grid_.ny * grid_.nz, nx = grid_.nx, nz = grid_.nz;
+void Simulation::coupling_buffers() {
+  const int64_t n = grid_.cells(), rows = grid_.ny * grid_.nz, nx = grid_.nx;
   if (int64_t(row_mark_.size()) != rows) {
     row_mark_.assign(size_t(rows), 0);
     row_bits_.assign(size_t(rows), 0);
@@ -100,13 +101,33 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int
     stamp_ = 0;
     force_incremental_ = false;
   }
+}
+
+uint64_t Simulation::prepare_spread() {
+  coupling_buffers();
   // Either force_ is the static field plus the last spreading on rows marked stamp_
-  // (reset those), or it is rebuilt.
-  const bool incremental = force_incremental_;
-  if (!incremental) refresh_static_force();
+  // (reset those), or it is rebuilt. Until this step's spreading is complete the
+  // field is neither (a step that fails half-way leaves a rebuild to the next).
+  if (!force_incremental_) refresh_static_force();
+  force_incremental_ = false;
   // (A 32-bit stamp wrapped after 2^32 steps and then skipped the reset; 64 bits
   // do not wrap.)
-  const uint64_t old = stamp_++;
+  return stamp_++;
+}
+
+void Simulation::reset_spread_rows(int64_t r0, int64_t r1, uint64_t old) {
+  const int64_t nx = grid_.nx;
+  for (int64_t row = r0; row < r1; ++row) {
+    if (row_mark_[size_t(row)] != old) continue;
+    for_each_block(row_bits_[size_t(row)], block_shift_, nx,
+                   [&](int64_t x0, int64_t x1) { write_static_force(row * nx + x0, row * nx + x1); });
+  }
+}
+
+void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads) {
+  const int64_t rows = grid_.ny * grid_.nz, nz = grid_.nz;
+  const bool incremental = force_incremental_;
+  const uint64_t old = prepare_spread();
   const ibm::Marks mk{row_mark_.data(), row_bits_.data(), stamp_, block_shift_};
   // Plane ranges: one per thread while every stencil fits (a node's support then
   // holds each wrapped plane once).
@@ -115,14 +136,7 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int
   for (int64_t r = 0; r < ranges; ++r) {
     const int64_t z0 = ranges > 1 ? r * nz / ranges : 0, z1 = ranges > 1 ? (r + 1) * nz / ranges : 0;
     // Reset the rows of these planes that the last step spread into.
-    if (incremental) {
-      const int64_t r0 = ranges > 1 ? z0 * grid_.ny : 0, r1 = ranges > 1 ? z1 * grid_.ny : rows;
-      for (int64_t row = r0; row < r1; ++row) {
-        if (row_mark_[size_t(row)] != old) continue;
-        for_each_block(row_bits_[size_t(row)], block_shift_, nx,
-                       [&](int64_t x0, int64_t x1) { write_static_force(row * nx + x0, row * nx + x1); });
-      }
-    }
+    if (incremental) reset_spread_rows(ranges > 1 ? z0 * grid_.ny : 0, ranges > 1 ? z1 * grid_.ny : rows, old);
     for (const auto& [id, m] : list) {
       (void)id;
       if (ranges > 1 && !reaches(m->zlo, m->zhi, z0, z1, nz, dom.periodic[2])) continue;
@@ -137,97 +151,180 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int
 
 namespace {
 
-// The coupling's part of a fluid step (fluid::PlaneHook): on each plane as it
-// becomes final, u(t+1) with the half-force shift on the row blocks spreading
-// marked, and then the gather at the nodes of every mesh whose support planes all
-// lie strictly inside the calling thread's slab and end at this plane (their u was
-// computed by this thread a few planes ago: it is still in the caches). The other
-// meshes (across a slab boundary or the periodic seam) are left for after the step.
+// The coupling's part of a fluid step (fluid::PlaneHook), on each thread's slab
+// [z0, z1) of planes:
+// - spreading (when `spread`): before the thread steps plane z, the meshes whose
+//   first support plane is z spread into the planes z … of the slab (a mesh that
+//   reaches into the next slab is spread there by that thread, at the start of its
+//   slab, with the meshes that began below it or across the periodic seam); every
+//   row block is reset to the static field just before the first term reaches it.
+//   A cell therefore receives its terms ordered by how many planes below it their
+//   mesh begins (most first), then by mesh: an order of the geometry alone, the same
+//   for any number of threads. The force rows are written right before the fluid
+//   reads them.
+// - interpolation: on each plane as it becomes final, u(t+1) with the half-force
+//   shift on the row blocks spreading marked, and then the gather at the nodes of
+//   every mesh whose support planes all lie strictly inside the slab and end at this
+//   plane (their u was computed by this thread a few planes ago: it is still in the
+//   caches). The other meshes (across a slab boundary or the periodic seam) are
+//   left for after the step.
 template <class FluidT, ibm::Stencil S>
-struct PlaneGather final : fluid::PlaneHook {
+struct PlaneCoupling final : fluid::PlaneHook {
   using K = ibm::Kernel<S>;
   const FluidT& fl;
   const ibm::Domain& dom;
   const std::vector<std::pair<int32_t, Mesh*>>& list;
-  const double* F;
-  const double* body;
-  const uint64_t* mark;
-  const uint64_t* bits;
-  uint64_t stamp;
-  int shift;
-  double* u;
-  uint8_t* gathered;
-  // Meshes by the last support plane: by_top[first[z] .. first[z + 1]) end at plane z
-  // with their first support plane in bottom[]; meshes that wrap are not listed.
-  std::vector<int32_t> by_top, first;
-  std::vector<int64_t> bottom;
-  // Seconds in plane() per thread (a cache line each).
-  struct alignas(64) Clock {
-    double s = 0.0;
+  double* F = nullptr;
+  const double* body = nullptr;
+  ibm::Marks mk;
+  double* u = nullptr;
+  uint8_t* gathered = nullptr;
+  // Spreading: on, whether the blocks marked `old` are reset first, and the reset.
+  bool spread = false, incremental = false;
+  uint64_t old = 0;
+  std::function<void(int64_t, int64_t)> reset;  // rows [r0, r1) marked `old`
+  // Support planes of each mesh: first b in [0, nz), last t (beyond nz - 1 where the
+  // support wraps across a periodic seam); clipped at walls.
+  std::vector<int64_t> b, t;
+  // Meshes by first plane: by_first[first_at[z] .. first_at[z + 1]), and by last
+  // plane (only those that do not wrap): by_last[last_at[z] .. last_at[z + 1]).
+  std::vector<int32_t> by_first, first_at, by_last, last_at;
+  // Per thread (a cache line each): seconds spreading and interpolating, and the
+  // first plane of the slab not yet reset.
+  struct alignas(64) Thread {
+    double spread_s = 0.0, interp_s = 0.0;
+    int64_t frontier = 0;
   };
-  std::vector<Clock> clock;
+  std::vector<Thread> threads;
   int team = 1;  // threads of the step
 
-  PlaneGather(const FluidT& fl_, const ibm::Domain& d, const std::vector<std::pair<int32_t, Mesh*>>& l,
-              const double* F_, const double* body_, const uint64_t* mark_, const uint64_t* bits_, uint64_t stamp_,
-              int shift_, double* u_, uint8_t* gathered_, int nthreads)
-      : fl(fl_), dom(d), list(l), F(F_), body(body_), mark(mark_), bits(bits_), stamp(stamp_), shift(shift_), u(u_),
-        gathered(gathered_), clock(size_t(nthreads)) {
+  // The fields (F, body, mk, u, gathered) are set by the caller before the step.
+  PlaneCoupling(const FluidT& fl_, const ibm::Domain& d, const std::vector<std::pair<int32_t, Mesh*>>& l,
+                int nthreads)
+      : fl(fl_), dom(d), list(l), threads(size_t(nthreads)) {
     const int64_t nz = dom.n[2], nm = int64_t(list.size());
-    std::vector<int64_t> top(size_t(nm), -1);
-    bottom.assign(size_t(nm), -1);
-    first.assign(size_t(nz + 1), 0);
+    b.assign(size_t(nm), 0);
+    t.assign(size_t(nm), 0);
     for (int64_t k = 0; k < nm; ++k) {
       const Mesh& m = *list[size_t(k)].second;
       // Kernel::first is monotone: every node's support lies in these planes.
-      int64_t b = K::first(m.zlo), t = K::first(m.zhi) + K::width - 1;
+      int64_t lo = K::first(m.zlo), hi = K::first(m.zhi) + K::width - 1;
       if (dom.periodic[2]) {
-        const int64_t w = ((b % nz) + nz) % nz;
-        t += w - b;
-        b = w;
+        const int64_t w = ((lo % nz) + nz) % nz;
+        hi += w - lo;
+        lo = w;
+      } else {
+        lo = std::max<int64_t>(lo, 0);
+        hi = std::min<int64_t>(hi, nz - 1);
       }
-      if (b < 0 || t >= nz) continue;
-      bottom[size_t(k)] = b;
-      top[size_t(k)] = t;
-      ++first[size_t(t + 1)];
+      b[size_t(k)] = lo;
+      t[size_t(k)] = hi;
     }
-    for (int64_t z = 0; z < nz; ++z) first[size_t(z + 1)] += first[size_t(z)];
-    by_top.assign(size_t(first[size_t(nz)]), 0);
-    std::vector<int32_t> fill(first.begin(), first.end() - 1);
-    for (int64_t k = 0; k < nm; ++k)
-      if (top[size_t(k)] >= 0) by_top[size_t(fill[size_t(top[size_t(k)])]++)] = int32_t(k);
+    index(b, by_first, first_at, false);
+    index(t, by_last, last_at, true);
+  }
+
+  // Does every mesh span at most nz planes (so that its planes are distinct)?
+  bool spans_fit() const {
+    for (size_t k = 0; k < b.size(); ++k)
+      if (t[k] - b[k] + 1 > dom.n[2]) return false;
+    return true;
+  }
+
+  // Mesh indices grouped by plane key[k] (in mesh order within a plane); keys
+  // beyond nz - 1 are left out.
+  void index(const std::vector<int64_t>& key, std::vector<int32_t>& by, std::vector<int32_t>& at, bool) const {
+    const int64_t nz = dom.n[2];
+    at.assign(size_t(nz + 1), 0);
+    for (int64_t v : key)
+      if (v < nz) ++at[size_t(v + 1)];
+    for (int64_t z = 0; z < nz; ++z) at[size_t(z + 1)] += at[size_t(z)];
+    by.assign(size_t(at[size_t(nz)]), 0);
+    std::vector<int32_t> fill(at.begin(), at.end() - 1);
+    for (size_t k = 0; k < key.size(); ++k)
+      if (key[k] < nz) by[size_t(fill[size_t(key[k])]++)] = int32_t(k);
+  }
+
+  Thread& me() {
+    int i = 0;
+#ifdef _OPENMP
+    i = omp_get_thread_num();
+    if (i == 0) team = omp_get_num_threads();
+#endif
+    return threads[size_t(i)];
+  }
+
+  // Resets the planes [frontier, q] of this thread's slab (q < z1).
+  void ensure_reset(Thread& th, int64_t q) {
+    if (q < th.frontier) return;
+    if (incremental) reset(th.frontier * dom.n[1], (q + 1) * dom.n[1]);
+    th.frontier = q + 1;
+  }
+
+  void spread_mesh(Thread& th, int64_t k, int64_t lo, int64_t hi) {
+    ensure_reset(th, hi);
+    const Mesh& m = *list[size_t(k)].second;
+    ibm::spread_planes<S>(dom, m.x.data(), m.scratch.data(), m.nodes(), m.order.data(), F, lo, hi + 1, mk);
+  }
+
+  void begin(int64_t z0, int64_t z1) override {
+    Thread& th = me();
+    th.frontier = z0;
+    if (!spread) return;
+    const auto c0 = std::chrono::steady_clock::now();
+    // Meshes that began below the slab or across the seam: by first plane
+    // (unwrapped below z0), then by mesh.
+    const int64_t nz = dom.n[2];
+    std::vector<std::array<int64_t, 3>> early;  // (first plane, mesh, last plane in the slab)
+    for (size_t k = 0; k < b.size(); ++k) {
+      if (b[k] < z0 && t[k] >= z0)
+        early.push_back({b[k], int64_t(k), std::min(t[k], z1 - 1)});
+      else if (t[k] >= nz && t[k] - nz >= z0)
+        early.push_back({b[k] - nz, int64_t(k), std::min(t[k] - nz, z1 - 1)});
+    }
+    std::sort(early.begin(), early.end());
+    for (const auto& e : early) spread_mesh(th, e[1], z0, e[2]);
+    th.spread_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+  }
+
+  void before(int64_t z, int64_t, int64_t z1) override {
+    if (!spread) return;
+    Thread& th = me();
+    const auto c0 = std::chrono::steady_clock::now();
+    for (int32_t j = first_at[size_t(z)]; j < first_at[size_t(z + 1)]; ++j) {
+      const int32_t k = by_first[size_t(j)];
+      spread_mesh(th, k, z, std::min(t[size_t(k)], z1 - 1));
+    }
+    ensure_reset(th, z);
+    th.spread_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
   }
 
   void plane(int64_t z, int64_t z0, int64_t z1) override {
-    const auto t0 = std::chrono::steady_clock::now();
+    Thread& th = me();
+    const auto c0 = std::chrono::steady_clock::now();
     const int64_t nx = dom.n[0], ny = dom.n[1];
     for (int64_t y = 0; y < ny; ++y) {
       const int64_t row = y + ny * z;
-      if (mark[row] != stamp) continue;
-      for_each_block(bits[row], shift, nx, [&](int64_t x0, int64_t x1) {
+      if (mk.row[row] != mk.stamp) continue;
+      for_each_block(mk.bits[row], mk.shift, nx, [&](int64_t x0, int64_t x1) {
         fl.new_row_moments(y, z, F + 3 * row * nx, body, nullptr, u + 3 * row * nx, x0, x1);
       });
     }
-    for (int32_t j = first[size_t(z)]; j < first[size_t(z + 1)]; ++j) {
-      const int32_t k = by_top[size_t(j)];
-      if (bottom[size_t(k)] <= z0 || z >= z1 - 1) continue;
+    for (int32_t j = last_at[size_t(z)]; j < last_at[size_t(z + 1)]; ++j) {
+      const int32_t k = by_last[size_t(j)];
+      if (b[size_t(k)] <= z0 || z >= z1 - 1) continue;
       Mesh& m = *list[size_t(k)].second;
       ibm::interpolate_field<S>(dom, m.x.data(), m.nodes(), m.order.data(), u, m.v.data());
       gathered[k] = 1;
     }
-    int t = 0;
-#ifdef _OPENMP
-    t = omp_get_thread_num();
-    if (t == 0) team = omp_get_num_threads();
-#endif
-    clock[size_t(t)].s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    th.interp_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
   }
 };
 
 }  // namespace
 
-int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, const double* F,
-                                       double& coupling_seconds) {
+int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads,
+                                       double& spread_seconds, double& interp_seconds) {
   gathered_.assign(list.size(), 0);
   for (const auto& [id, m] : list) {
     (void)id;
@@ -235,13 +332,34 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
   }
   return with_fluid([&](auto& fl) {
     return ibm::dispatch(stencil_, [&](auto tag) {
-      PlaneGather<std::decay_t<decltype(fl)>, decltype(tag)::value> hook(
-          fl, dom, list, F, body_.data(), row_mark_.data(), row_bits_.data(), stamp_, block_shift_, ucache_.data(),
-          gathered_.data(), nthreads);
-      const int64_t bad = fl.step(relax_, F, body_.data(), threads_, &hook);
-      double sum = 0.0;
-      for (const auto& c : hook.clock) sum += c.s;
-      coupling_seconds = sum / double(hook.team);
+      PlaneCoupling<std::decay_t<decltype(fl)>, decltype(tag)::value> hook(fl, dom, list, nthreads);
+      // Spreading inside the step needs each mesh's planes distinct (a mesh
+      // spanning more than the axis, in a thin periodic box, spreads before).
+      const auto c0 = std::chrono::steady_clock::now();
+      hook.spread = hook.spans_fit();
+      if (hook.spread) {
+        hook.incremental = force_incremental_;
+        hook.old = prepare_spread();
+        hook.reset = [this, old = hook.old](int64_t r0, int64_t r1) { reset_spread_rows(r0, r1, old); };
+      } else {
+        spread_meshes(dom, list, nthreads);
+      }
+      const double before = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+      // (After the set-up above, which may move the fields.)
+      hook.F = force_.data();
+      hook.body = body_.data();
+      hook.mk = ibm::Marks{row_mark_.data(), row_bits_.data(), stamp_, block_shift_};
+      hook.u = ucache_.data();
+      hook.gathered = gathered_.data();
+      const int64_t bad = fl.step(relax_, hook.F, body_.data(), threads_, &hook);
+      if (bad < 0) force_incremental_ = true;
+      double sp = 0.0, ip = 0.0;
+      for (const auto& th : hook.threads) {
+        sp += th.spread_s;
+        ip += th.interp_s;
+      }
+      spread_seconds = before + sp / double(hook.team);
+      interp_seconds = ip / double(hook.team);
       return bad;
     });
   });

@@ -376,19 +376,16 @@ void Simulation::step_once() {
   for (const auto& e : errors)
     if (!e.empty()) fail(LBIB_EUNSTABLE, e);
   lap(1);
-  // 2. Spreading, eq. 6.5, on top of the body force and the host field.
-  if (active) {
-    if (nm > 0)
-      spread_meshes(dom, list, nthreads);
-    else
-      refresh_static_force();
-  }
+  // 2.–3. Spreading (eq. 6.5) on top of the body force and the host field; collision
+  //       with Guo forcing, streaming, boundaries. With meshes, spreading and most of
+  //       the interpolation happen inside the fluid step, plane by plane.
+  if (active && nm == 0) refresh_static_force();
   lap(2);
-  // 3. Collision with Guo forcing, streaming, boundaries.
-  const double* F = active ? force_.data() : nullptr;
-  double coupling_seconds = 0.0;
-  const int64_t bad_cell = nm > 0 ? fluid_step_coupled(dom, list, nthreads, F, coupling_seconds)
-                                  : with_fluid([&](auto& fl) { return fl.step(relax_, F, body_.data(), threads_); });
+  double spread_seconds = 0.0, interp_seconds = 0.0;
+  const int64_t bad_cell =
+      nm > 0 ? fluid_step_coupled(dom, list, nthreads, spread_seconds, interp_seconds) : with_fluid([&](auto& fl) {
+        return fl.step(relax_, active ? force_.data() : nullptr, body_.data(), threads_);
+      });
   if (bad_cell >= 0) {
     const int64_t x = bad_cell % grid_.nx, y = (bad_cell / grid_.nx) % grid_.ny, z = bad_cell / (grid_.nx * grid_.ny);
     fail(LBIB_EUNSTABLE, "density is not finite or not positive at cell (", x, ", ", y, ", ", z, ") at step ", step_,
@@ -396,9 +393,10 @@ void Simulation::step_once() {
   }
   last_body_ = body_;
   lap(3);
-  // (The coupling's share of the fluid step is interpolation's.)
-  time_[3] -= coupling_seconds;
-  time_[4] += coupling_seconds;
+  // (The coupling's shares of the fluid step are spreading's and interpolation's.)
+  time_[3] -= spread_seconds + interp_seconds;
+  time_[2] += spread_seconds;
+  time_[4] += interp_seconds;
   // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6), explicit
   //       Euler (eq. 6.12): the meshes not gathered during the fluid step.
   const double speed2 = nm > 0 ? interpolate_meshes(dom, list, nthreads) : 0.0;

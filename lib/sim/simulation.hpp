@@ -145,17 +145,22 @@ class Simulation {
   void write_static_force(int64_t c0, int64_t c1);
   void add_model_forces(const Mesh& m, double* F) const;
   void step_once();
-  // IBM coupling of the step (lib/sim/coupling.cpp): spreading of every mesh's
-  // scratch forces into force_ by z-plane ranges, one per thread; the fluid step,
-  // during which the velocity of the cells spreading wrote is computed plane by
-  // plane and gathered at the nodes of the meshes whose planes one thread stepped
-  // (returns the fluid's bad cell or -1, and the seconds the threads spent in the
-  // coupling, averaged over the threads); interpolation of the other meshes and the
-  // node update (returns the largest squared node speed).
+  // IBM coupling of the step (lib/sim/coupling.cpp): the fluid step with meshes,
+  // during which every mesh's scratch forces are spread into force_ plane by plane
+  // just before the fluid reads them, and the velocity of the cells spreading wrote
+  // is computed plane by plane and gathered at the nodes of the meshes whose planes
+  // one thread stepped (returns the fluid's bad cell or -1, and the seconds the
+  // threads spent spreading and interpolating, averaged over the threads);
+  // spread_meshes: spreading before the step by z-plane ranges, one per thread
+  // (where a mesh spans more planes than the axis has); interpolation of the other
+  // meshes and the node update (returns the largest squared node speed).
   using MeshList = std::vector<std::pair<int32_t, Mesh*>>;  // (id, mesh) in id order
   void spread_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
-  int64_t fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, const double* F,
-                             double& coupling_seconds);
+  void coupling_buffers();    // marks, velocity cache, force field on huge pages
+  uint64_t prepare_spread();  // returns the stamp of the rows to reset
+  void reset_spread_rows(int64_t r0, int64_t r1, uint64_t old);
+  int64_t fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, double& spread_seconds,
+                             double& interp_seconds);
   double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
