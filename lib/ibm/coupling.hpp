@@ -165,11 +165,15 @@ inline int block_shift(int64_t nx) {
 // ranges, so the result does not depend on the number of threads. Marks every
 // block written. Every node must be supported.
 template <Stencil S>
-void spread_planes(const Domain& d, const double* x, const double* F, int64_t n, const int32_t* order,
+void spread_planes(const Domain& dom, const double* x, const double* F, int64_t n, const int32_t* order,
                    double* field, int64_t z0, int64_t z1, const Marks& mk) {
   constexpr int W = Kernel<S>::width;
+  const Domain d = dom;  // a local copy: no store below can alias it
   const bool all = z1 <= z0;
-  const int64_t nx = d.n[0], nxy = d.n[0] * d.n[1];
+  // The sizes in locals: the marks are uint64_t, which may alias the int64_t sizes
+  // of `d`, and every mark written would otherwise reload them.
+  const int64_t nx = d.n[0], ny = d.n[1], nz = d.n[2], nxy = nx * ny;
+  const bool pz = d.periodic[2];
   auto mine = [&](int64_t z) { return all || (z >= z0 && z < z1); };
   auto add = [&](int64_t cell, double w, const double* f) {
     double* dst = field + 3 * cell;
@@ -188,15 +192,17 @@ void spread_planes(const Domain& d, const double* x, const double* F, int64_t n,
     const double* p = x + 3 * i;
     const double* f = F + 3 * i;
     if (!all) {
-      // Cheap rejection of nodes whose support misses the planes of this range.
-      const long iz0 = Kernel<S>::first(p[2]);
+      // Cheap rejection of nodes whose support misses the planes of this range (one
+      // division only for a node far outside the box: a division per node was a
+      // tenth of the spreading).
+      int64_t z = Kernel<S>::first(p[2]);
+      if (pz && (z < 0 || z >= nz)) {
+        z %= nz;
+        if (z < 0) z += nz;
+      }
       bool any = false;
-      for (int k = 0; k < W; ++k) {
-        int64_t z = iz0 + k;
-        if (d.periodic[2]) {
-          z %= d.n[2];
-          if (z < 0) z += d.n[2];
-        }
+      for (int k = 0; k < W; ++k, ++z) {
+        if (pz && z >= nz) z -= nz;
         any = any || mine(z);
       }
       if (!any) continue;
@@ -207,7 +213,7 @@ void spread_planes(const Domain& d, const double* x, const double* F, int64_t n,
       for (int kz = 0; kz < W; ++kz) {
         if (!mine(s.i[2][kz])) continue;
         for (int ky = 0; ky < W; ++ky) {
-          const int64_t row = s.i[1][ky] + d.n[1] * s.i[2][kz];
+          const int64_t row = s.i[1][ky] + ny * s.i[2][kz];
           mk.touch(row, xbits);
           for (int kx = 0; kx < W; ++kx) add(s.i[0][kx] + nx * row, s.w[0][kx] * s.w[1][ky] * s.w[2][kz], f);
         }
@@ -226,9 +232,10 @@ void spread_planes(const Domain& d, const double* x, const double* F, int64_t n,
 // on every support cell of the nodes: U_i = Σ_X u(X) δ(X − x_i), nodes visited in
 // `order` (or nullptr: 0..n-1).
 template <Stencil S>
-void interpolate_field(const Domain& d, const double* x, int64_t n, const int32_t* order, const double* u,
+void interpolate_field(const Domain& dom, const double* x, int64_t n, const int32_t* order, const double* u,
                        double* U) {
   constexpr int W = Kernel<S>::width;
+  const Domain d = dom;  // a local copy: no store below can alias it
   Separable<S> s;
   NodeStencil st;
   if (order) prefetch_nodes(x, n);

@@ -36,6 +36,19 @@ inline double phi4c(double x) {
   return r < 2.0 ? 0.25 * (1.0 + std::cos(M_PI * x / 2.0)) : 0.0;
 }
 
+// a·b + c in one rounding where the machine has FMA, in two where it has not: the
+// same value wherever the weights are computed. (Left to the compiler's
+// contraction, the same expression was fused differently in different inlining
+// contexts, so the separable support and node_stencil could differ in the last
+// bit.)
+inline double mul_add(double a, double b, double c) {
+#ifdef __FMA__
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
 // Compile-time description of a kernel: support width, first support index, and
 // weights(p, i0, w): w[k] = φ(p − (i0 + k)) for the W support points of p at once.
 // All W distances share one fractional offset t, and with it one root or one
@@ -63,10 +76,10 @@ struct Kernel<Stencil::Phi3> {
   static long first(double p) { return static_cast<long>(std::floor(p + 0.5)) - 1; }
   static void weights(double p, long i0, double* w) {
     const double t = p - static_cast<double>(i0 + 1);  // offset from the middle point, in [-1/2, 1/2)
-    const double s = std::sqrt(1.0 - 3.0 * t * t);
-    w[0] = (2.0 - 3.0 * t - s) / 6.0;
+    const double s = std::sqrt(mul_add(-3.0 * t, t, 1.0));
+    w[0] = (mul_add(-3.0, t, 2.0) - s) / 6.0;
     w[1] = (1.0 + s) / 3.0;
-    w[2] = (2.0 + 3.0 * t - s) / 6.0;
+    w[2] = (mul_add(3.0, t, 2.0) - s) / 6.0;
   }
 };
 template <>
@@ -76,11 +89,12 @@ struct Kernel<Stencil::Phi4> {
   static long first(double p) { return static_cast<long>(std::floor(p)) - 1; }
   static void weights(double p, long i0, double* w) {
     const double t = p - static_cast<double>(i0 + 1);  // in [0, 1)
-    const double s = std::sqrt(1.0 + 4.0 * t - 4.0 * t * t);
-    w[0] = (3.0 - 2.0 * t - s) / 8.0;
-    w[1] = (3.0 - 2.0 * t + s) / 8.0;
-    w[2] = (1.0 + 2.0 * t + s) / 8.0;
-    w[3] = (1.0 + 2.0 * t - s) / 8.0;
+    const double s = std::sqrt(mul_add(-4.0 * t, t, mul_add(4.0, t, 1.0)));
+    const double a = mul_add(-2.0, t, 3.0), b = mul_add(2.0, t, 1.0);
+    w[0] = (a - s) / 8.0;
+    w[1] = (a + s) / 8.0;
+    w[2] = (b + s) / 8.0;
+    w[3] = (b - s) / 8.0;
   }
 };
 template <>
