@@ -68,6 +68,7 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_OPT_GUARD_DENSITY_MAX = 14
   integer(c_int32_t), parameter :: LBIB_OPT_GUARD_MAX_NODE_SPEED = 15
   integer(c_int32_t), parameter :: LBIB_OPT_GUARD_MAX_STRETCH = 16
+  integer(c_int32_t), parameter :: LBIB_OPT_MEMBRANE_INTERVAL = 17
 
   ! ---- enum lbib_report ----------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_REPORT_MAX_MACH = 100

@@ -101,8 +101,19 @@ enum lbib_option {
     LBIB_OPT_GUARD_DENSITY_MIN = 13,   /* real: smallest density. Default 0.5 */
     LBIB_OPT_GUARD_DENSITY_MAX = 14,   /* real: largest density. Default 2 */
     LBIB_OPT_GUARD_MAX_NODE_SPEED = 15,/* real: largest mesh node speed (Δx per step). Default 0.2 */
-    LBIB_OPT_GUARD_MAX_STRETCH = 16    /* real: largest principal stretch of a triangle against its
+    LBIB_OPT_GUARD_MAX_STRETCH = 16,   /* real: largest principal stretch of a triangle against its
                                           reference (its inverse bounds compression). Default 4 */
+    /* Multi-rate membranes: the model forces of every mesh (membrane model and
+     * tether) are evaluated on the steps whose count before the step is a multiple
+     * of N, and on the first step after any change made from outside; the steps in
+     * between apply the forces of the last evaluation (a zero-order hold; host
+     * forces are applied as set, every step). The membrane part of a step then
+     * costs about 1/N as much; the forces lag the positions by (N - 1)/2 steps on
+     * average, an error of first order in N - 1, and a membrane stiff enough to be
+     * near its explicit stability limit at N = 1 fails at a smaller stiffness as
+     * N grows (the guards report it). N = 1: every step (default, no held forces
+     * stored). Saved in checkpoints, with the held forces. */
+    LBIB_OPT_MEMBRANE_INTERVAL = 17    /* int: N >= 1, steps between model force evaluations. Default 1 */
 };
 
 /* Read-only self-report of a simulation, through lbib_sim_get_real. Each is
@@ -245,7 +256,8 @@ LBIB_API int32_t lbib_sim_create(lbib_sim **out, int64_t nx, int64_t ny, int64_t
  * NULL is fine (no-op). Returns nothing. */
 LBIB_API void lbib_sim_destroy(lbib_sim *sim);
 
-/* Sets an integer option (LBIB_OPT_COLLISION, _STENCIL, _NUM_THREADS, _PRECISION).
+/* Sets an integer option (LBIB_OPT_COLLISION, _STENCIL, _NUM_THREADS, _PRECISION,
+ * _VTK_*, _GUARD_INTERVAL, _GUARD_ROLLBACK, _MEMBRANE_INTERVAL).
  * Returns LBIB_OK, LBIB_EINVAL (NULL sim, unknown key, value out of range),
  * LBIB_ESTATE (a lattice-changing option after the first step). */
 LBIB_API int32_t lbib_sim_set_int(lbib_sim *sim, int32_t key, int64_t value);

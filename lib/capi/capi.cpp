@@ -69,6 +69,7 @@ int32_t lbib_sim_set_int(lbib_sim* sim, int32_t key, int64_t value) {
         break;
       case LBIB_OPT_NUM_THREADS: s.set_threads(value); break;
       case LBIB_OPT_PRECISION: s.set_precision(value); break;
+      case LBIB_OPT_MEMBRANE_INTERVAL: s.set_membrane_interval(value); break;
       case LBIB_OPT_GUARD_INTERVAL:
       case LBIB_OPT_GUARD_ROLLBACK: s.set_guard_int(key, value); break;
       case LBIB_OPT_VTK_FLOAT64:
@@ -124,6 +125,7 @@ int32_t lbib_sim_get_int(const lbib_sim* sim, int32_t key, int64_t* out) {
       case LBIB_OPT_VTK_COMPRESS: *out = s.vtk_compress() ? 1 : 0; break;
       case LBIB_OPT_GUARD_INTERVAL: *out = s.guard().interval; break;
       case LBIB_OPT_GUARD_ROLLBACK: *out = s.guard().rollback ? 1 : 0; break;
+      case LBIB_OPT_MEMBRANE_INTERVAL: *out = s.membrane_interval(); break;
       default: fail(LBIB_EINVAL, "key ", key, " is not an integer option");
     }
   });

@@ -106,6 +106,10 @@ void Simulation::take_snapshot() {
 void Simulation::unstable(const std::string& what) {
   std::ostringstream msg;
   msg << what;
+  if (membrane_interval_ > 1 && !meshes_.empty())
+    msg << " (the model forces are held for " << membrane_interval_
+        << " steps, LBIB_OPT_MEMBRANE_INTERVAL: a held force lowers the membrane's stability limit; try a smaller"
+           " interval)";
   // A snapshot taken before the meshes changed cannot be restored onto them.
   bool restorable = snapshot_ && guard_.rollback && snapshot_->meshes.size() == meshes_.size();
   if (restorable)
@@ -131,6 +135,7 @@ void Simulation::unstable(const std::string& what) {
       m.x = saved[0];
       m.v = saved[1];
       m.force = saved[2];
+      m.held_valid = false;  // held model forces were of later positions
     }
     msg << "; the simulation was returned to step " << s.step << ", its last good check";
     step_ = s.step;

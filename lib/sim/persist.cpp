@@ -73,6 +73,10 @@ void Simulation::save_checkpoint(const std::string& path) const {
                            double(last_good_step_)};
   w.add("guard", guard, sizeof guard);
   w.add_value("step", step_);
+  // Multi-rate membranes: the interval (and per mesh the held forces and whether
+  // they stand), so that a restart evaluates the model forces on the same steps as
+  // the run it continues.
+  w.add_value("membrane.interval", membrane_interval_);
   const auto& f = faces();
   double facebuf[6 * 4];
   for (int k = 0; k < 6; ++k) {
@@ -99,6 +103,8 @@ void Simulation::save_checkpoint(const std::string& path) const {
     add_vec(w, p + "anchor", m.anchor);
     add_vec(w, p + "tri", m.tri);
     add_vec(w, p + "order", m.order);  // the coupling's node order: a restart spreads identically
+    add_vec(w, p + "held", m.held);    // held model forces (membrane interval > 1)
+    w.add_value(p + "held_valid", int64_t(m.held_valid ? 1 : 0));
     const membrane::Moduli mod = m.membrane ? m.membrane->moduli() : membrane::Moduli{};
     const double mr[7] = {double(static_cast<int>(m.model)), m.k_tether, mod.ks, mod.kalpha, mod.kb, mod.kv, mod.ka};
     w.add(p + "model", mr, sizeof mr);
@@ -181,6 +187,11 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     if (!m.host.empty() && m.host.size() != nx3) bad(p + "host size");
     m.anchor = r.get_array<double>(p + "anchor", nx3);
     m.tri = r.get_array<int32_t>(p + "tri");
+    if (r.has(p + "held")) {
+      m.held = r.get_array<double>(p + "held");
+      if (!m.held.empty() && m.held.size() != nx3) bad(p + "held size");
+      m.held_valid = !m.held.empty() && r.get_value<int64_t>(p + "held_valid") == 1;
+    }
     if (r.has(p + "order")) {
       m.order = r.get_array<int32_t>(p + "order", nx3 / 3);
       std::vector<char> seen(nx3 / 3, 0);
@@ -224,6 +235,17 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
   s.last_body_ = {last_body[0], last_body[1], last_body[2]};
   s.step_ = r.get_value<int64_t>("step");
   if (s.step_ < 0) bad("step");
+  if (r.has("membrane.interval")) {
+    // set_membrane_interval clears the validity of the held forces: restore it after.
+    std::vector<std::pair<int32_t, bool>> valid;
+    for (const auto& [id, m] : s.meshes_) valid.emplace_back(id, m.held_valid);
+    try {
+      s.set_membrane_interval(r.get_value<int64_t>("membrane.interval"));
+    } catch (const Error& e) {
+      bad(e.what());
+    }
+    for (const auto& [id, v] : valid) s.meshes_.at(id).held_valid = v && s.membrane_interval_ > 1;
+  }
   return sim;
 }
 

@@ -121,6 +121,17 @@ void Simulation::set_stencil(ibm::Stencil s) {
   touch();
 }
 
+void Simulation::set_membrane_interval(int64_t n) {
+  if (n < 1) fail(LBIB_EINVAL, "LBIB_OPT_MEMBRANE_INTERVAL must be >= 1 (1 = every step), got ", n);
+  membrane_interval_ = n;
+  for (auto& [id, m] : meshes_) {
+    (void)id;
+    m.held_valid = false;
+    if (n == 1) std::vector<double>().swap(m.held);
+  }
+  touch();
+}
+
 // ---- boundaries and solids ------------------------------------------------------
 
 const std::array<fluid::FaceBc, 6>& Simulation::faces() const {
@@ -336,6 +347,11 @@ void Simulation::step_once() {
   // 1. Node forces from the current positions, mesh by mesh in parallel, into each
   //    mesh's scratch buffer; every check happens before any state moves.
   std::vector<std::string> errors(list.size());
+  // Multi-rate membranes: evaluate the model forces this step, or apply the held
+  // ones (a mesh whose positions, reference, model or moduli were set since is
+  // evaluated at once).
+  const bool hold = membrane_interval_ > 1;
+  const bool beat = !hold || step_ % membrane_interval_ == 0;
 #pragma omp parallel for schedule(dynamic) num_threads(nthreads) if (nm > 1)
   for (int64_t k = 0; k < nm; ++k) {
     const int32_t id = list[size_t(k)].first;
@@ -346,7 +362,16 @@ void Simulation::step_once() {
         F.assign(m.x.size(), 0.0);
       else
         F = m.host;
-      add_model_forces(m, F.data());
+      if (!hold) {
+        add_model_forces(m, F.data());
+      } else {
+        if (beat || !m.held_valid || m.held.size() != m.x.size()) {
+          m.held.assign(m.x.size(), 0.0);
+          add_model_forces(m, m.held.data());
+          m.held_valid = true;
+        }
+        for (size_t i = 0; i < F.size(); ++i) F[i] += m.held[i];
+      }
       double zlo = std::numeric_limits<double>::infinity(), zhi = -zlo;
       for (int64_t i = 0; i < m.nodes(); ++i) {
         if (!finite3(&F[size_t(3 * i)]))
@@ -603,6 +628,7 @@ void Simulation::set_mesh_model(int32_t id, int64_t model) {
     m.membrane->set_moduli(mod);
   }
   m.model = static_cast<Model>(model);
+  m.held_valid = false;  // held model forces (membrane interval) no longer stand
   touch();
 }
 
@@ -636,6 +662,7 @@ void Simulation::set_mesh_real(int32_t id, int key, double value) {
     }
     default: fail(LBIB_EINVAL, "mesh ", id, ": key ", key, " is not a settable real mesh key");
   }
+  m.held_valid = false;  // held model forces (membrane interval) no longer stand
   touch();
 }
 
@@ -733,6 +760,7 @@ void Simulation::set_mesh_positions(int32_t id, const double* x, int64_t len) {
     fail(LBIB_EINVAL, "mesh ", id, " node ", bad, " at (", x[3 * bad], ", ", x[3 * bad + 1], ", ", x[3 * bad + 2],
          ") has no fluid cell in its stencil (inside a solid or beyond a wall)");
   m.x.assign(x, x + len);
+  m.held_valid = false;  // held model forces (membrane interval) no longer stand
   touch();
 }
 
@@ -743,6 +771,7 @@ void Simulation::set_mesh_anchors(int32_t id, const double* x, int64_t len) {
   for (int64_t i = 0; i < m.nodes(); ++i)
     if (!finite3(x + 3 * i)) fail(LBIB_EINVAL, "mesh ", id, " node ", i, ": anchor is not finite");
   m.anchor.assign(x, x + len);
+  m.held_valid = false;  // held model forces (membrane interval) no longer stand
   touch();
 }
 
@@ -756,6 +785,7 @@ void Simulation::set_mesh_reference(int32_t id, const double* x, int64_t len) {
   } catch (const Error& e) {
     fail(e.status(), "mesh ", id, ": ", e.what());
   }
+  m.held_valid = false;  // held model forces (membrane interval) no longer stand
   touch();
 }
 

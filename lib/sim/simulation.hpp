@@ -37,6 +37,12 @@ struct Mesh {
   double volume0 = 0.0;  // volume when added (drift reports)
   double zlo = 0.0, zhi = 0.0;  // z extent of the nodes in the step in progress
   std::vector<int32_t> order;   // nodes in the order the coupling visits them (lib/sim/coupling.cpp)
+  // Model forces of the last evaluation, held between evaluations when the
+  // membrane interval is above 1 (empty otherwise), and whether they still stand
+  // (cleared by anything that changes the model forces at given positions, or the
+  // positions, from outside).
+  std::vector<double> held;
+  bool held_valid = false;
 
   int64_t nodes() const { return static_cast<int64_t>(x.size() / 3); }
   int64_t triangles() const { return static_cast<int64_t>(tri.size() / 3); }
@@ -72,6 +78,8 @@ class Simulation {
   void set_threads(int64_t n);
   void set_precision(int64_t p);
   void set_stencil(ibm::Stencil s);
+  void set_membrane_interval(int64_t n);
+  int64_t membrane_interval() const { return membrane_interval_; }
   const fluid::Relaxation& relaxation() const { return relax_; }
   const std::array<double, 3>& body_force() const { return body_; }
   int threads() const { return threads_; }
@@ -181,6 +189,8 @@ class Simulation {
   int32_t next_mesh_id_ = 1;
   int64_t step_ = 0;
   uint64_t generation_ = 1;
+  // Multi-rate membranes (LBIB_OPT_MEMBRANE_INTERVAL).
+  int64_t membrane_interval_ = 1;
   std::map<int, std::vector<double>> views_;
   // Coupling state: marks of the row blocks spread into (stamp_ of the last step),
   // the velocity on them, and whether force_ is the static field plus the last

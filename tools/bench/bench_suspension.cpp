@@ -16,6 +16,9 @@
 //   spread  eq. 6.5 and the reset of the cells spread into the step before
 //   interp  u on the supports, eq. 6.6, node update
 //   IBM share = (forces + spread + interp) / fluid   (issue 7's target: <= 100 %)
+// With meshes, spreading and most of the interpolation run inside the fluid step
+// (lib/sim/coupling.cpp); the library's clocks move the threads' time there to
+// spread and interp, so that fluid is the fluid's own part.
 // Then the membrane terms alone (forces part with only that term on, minus the same
 // with no model), the cost growth with the number of cells and of nodes per cell
 // (fitted exponent of the IBM + membrane time), and the guards' cost.
@@ -48,6 +51,7 @@ struct Config {
   int layers = -1;  // -1: ~30 % volume fraction
   Moduli moduli = kFull;
   int64_t guard_interval = 100;
+  int64_t membrane_interval = 1;  // LBIB_OPT_MEMBRANE_INTERVAL (an option; the target is at 1)
 };
 
 struct Parts {
@@ -98,6 +102,7 @@ lbib_sim* build(const Config& c, Parts& info) {
   check(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, c.threads), "threads");
   check(lbib_sim_set_int(s, LBIB_OPT_STENCIL, c.stencil), "stencil");
   check(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, c.guard_interval), "guard interval");
+  check(lbib_sim_set_int(s, LBIB_OPT_MEMBRANE_INTERVAL, c.membrane_interval), "membrane interval");
   const double body[3] = {1e-6, 0, 0};
   check(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), "body force");
   const int n_side = std::max(1, int(double(c.N) / (2.0 * c.R)));
@@ -298,6 +303,19 @@ int main(int argc, char** argv) {
                   (long long)p.nodes, 1e3 * p.ibm(), 1e9 * p.ibm() / double(p.nodes));
     }
     std::printf("  fitted exponent in the number of nodes: %.2f (expected 1.0 +- 0.1)\n", exponent(n, t));
+  }
+
+  // The documented option of multi-rate membranes (model forces every N steps,
+  // held in between; error first order in N - 1, lower stability limit): not
+  // part of the target, which holds at N = 1.
+  std::printf("\nmulti-rate membranes (option LBIB_OPT_MEMBRANE_INTERVAL; the figures above are at 1)\n");
+  std::printf("  %-10s %8s %8s %8s %8s %10s\n", "interval", "step", "fluid", "forces", "IBM", "IBM share");
+  for (int64_t every : {1, 2, 4}) {
+    Config c = base;
+    c.membrane_interval = every;
+    const Parts p = every == 1 ? p2 : measure(c, 4 * ((steps + 3) / 4), reps);
+    std::printf("  %-10lld %8.3f %8.3f %8.3f %8.3f %9.0f%%\n", (long long)every, 1e3 * p.step, 1e3 * p.fluid,
+                1e3 * p.forces, 1e3 * p.ibm(), 100.0 * p.ibm() / p.fluid);
   }
 
   // Guards: the full check every K steps; its cost per check from the guard clock.

@@ -250,6 +250,9 @@ Built build_scene(const Scene& sc, const Overrides& ov) {
                 "forces.body_force");
   if (sc.stencil)
     check_scene(sc, lbib_sim_set_int(sim, LBIB_OPT_STENCIL, *sc.stencil), "ibm.stencil");
+  if (sc.membrane_interval)
+    check_scene(sc, lbib_sim_set_int(sim, LBIB_OPT_MEMBRANE_INTERVAL, *sc.membrane_interval),
+                "ibm.membrane_interval");
 
   apply_output_options(sc, sim);
 

@@ -529,9 +529,10 @@ void read_scene(Parser& p, const toml::table& root) {
   }
 
   if (const toml::table* t = top.table("ibm")) {
-    Table f(p, *t, "ibm", {"stencil"});
+    Table f(p, *t, "ibm", {"stencil", "membrane_interval"});
     f.refuse_unknown();
     if (auto s = f.choice("stencil", kStencils)) sc.stencil = kStencilIds[*s];
+    sc.membrane_interval = f.integer("membrane_interval", 1, "an integer >= 1 (1 = every step)");
   }
 
   if (const toml::node* n = top.node("mesh")) {

@@ -60,6 +60,7 @@ struct Scene {
   std::array<FaceSpec, 6> faces;  // indexed by lbib_face
   std::optional<std::array<double, 3>> body_force;
   std::optional<int32_t> stencil;
+  std::optional<int64_t> membrane_interval;  // [ibm] membrane_interval: model forces every N steps
 
   std::vector<MeshSpec> meshes;
 
