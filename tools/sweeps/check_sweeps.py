@@ -22,7 +22,9 @@ SWEEPS = {
     "capsule_shear": {"ok", "unstable", "unavailable"},
     "stability_map": {"stable", "unstable", "unavailable"},
     "membrane_stiffness": {"stable", "unstable", "unavailable"},
+    "membrane_interval": {"ok", "unstable", "unavailable"},
 }
+CSVDIR = "."
 EPS = 2.22e-16  # double precision machine epsilon
 
 failures = []
@@ -200,6 +202,31 @@ def check_capsule(rows):
                    % (sten, a["error"], a["resolution"], b["error"], b["resolution"]))
 
 
+def check_hold(rows):
+    """Multi-rate membranes: N = 1 is the default step, so its D is the capsule_shear
+    phi2 run of the same radius to the last digit printed; the hold adds an error
+    that grows with N and stays a perturbation (the forces lag by (N - 1)/2 steps,
+    a small part of the capsule's relaxation time mu a / Gs = Ca / shear rate)."""
+    caps = {r["resolution"]: r for r in load(CSVDIR, "capsule_shear") if r["stencil"] == "phi2"}
+    s = series(rows, lambda r: r["resolution"])
+    for a, g in s.items():
+        g = sorted(g, key=lambda r: r["p"]["N"])
+        expect(g[0]["p"]["N"] == 1, "membrane_interval a %s: no N = 1 row" % a)
+        if a in caps and g[0]["status"] == "ok":
+            expect(g[0]["value"] == caps[a]["value"], "membrane_interval a %s: N = 1 gives D %s, capsule_shear %s"
+                   % (a, g[0]["value"], caps[a]["value"]))
+            expect(g[0]["p"]["hold"] == 0.0, "membrane_interval a %s: N = 1 hold %g" % (a, g[0]["p"]["hold"]))
+        last = 0.0
+        for r in g[1:]:
+            if not expect(r["status"] == "ok", "membrane_interval a %s N %g: %s" % (a, r["p"]["N"], r["status"])):
+                continue
+            h = r["p"]["hold"]
+            expect(0.0 <= h < 0.1, "membrane_interval a %s N %g: hold error %g" % (a, r["p"]["N"], h))
+            expect(h >= last, "membrane_interval a %s: hold error %g at N %g below %g at a smaller N"
+                   % (a, h, r["p"]["N"], last))
+            last = h
+
+
 def check_stability(rows):
     for coll in ("bgk", "trt", "mrt"):
         sub = [r for r in rows if r["collision"] == coll and r["status"] != "unavailable"]
@@ -253,6 +280,7 @@ CHECKS = {
     "capsule_shear": check_capsule,
     "stability_map": check_stability,
     "membrane_stiffness": check_membrane,
+    "membrane_interval": check_hold,
 }
 
 
@@ -260,6 +288,8 @@ def main(argv):
     if len(argv) != 2:
         raise SystemExit(__doc__)
     csvdir = argv[1]
+    global CSVDIR
+    CSVDIR = csvdir
     counts = {}
     for name, fn in CHECKS.items():
         rows = load(csvdir, name)

@@ -16,6 +16,8 @@
 //                         did LBIB_EUNSTABLE trip, and when (per collision)
 //   membrane_stiffness.csv a slightly deformed Skalak capsule at rest over (κS, τ):
 //                         stable or unstable, and when
+//   membrane_interval.csv the capsule in shear (φ2) with the model forces held for
+//                         N steps (LBIB_OPT_MEMBRANE_INTERVAL): error and cost per N
 //
 // Every row carries the wall time per step and the MLUPS of that same run.
 // Configurations the library refuses with LBIB_ENOTSUP (the MRT collision until it
@@ -324,6 +326,8 @@ struct Config {
   // capsule: radii (box 5a)
   std::vector<double> capsule_a;
   double capsule_strain = 3.0;
+  // multi-rate membranes: intervals (the capsule radii above)
+  std::vector<int64_t> hold_N = {1, 2, 4, 8};
   // stability map
   int64_t stab_N = 64, stab_steps = 4000;
   std::vector<double> stab_tau, stab_U;
@@ -348,6 +352,7 @@ Config make_config(const std::string& mode, int threads) {
     c.sphere_relax = 1.0;
     c.capsule_a = {3.0};
     c.capsule_strain = 1.5;
+    c.hold_N = {1, 4};
     c.stab_N = 32;
     c.stab_steps = 1000;
     c.stab_tau = {0.5005, 0.6};
@@ -619,64 +624,89 @@ void sweep_sphere(const Config& cfg, Csv& csv) {
 // D is measured after `capsule_strain` strain units; the change of D over the last
 // half strain unit is reported as `settle` (how far from steady it still is).
 
+// One capsule run into r (interval: LBIB_OPT_MEMBRANE_INTERVAL); returns D, or NaN
+// when it tripped.
+double capsule_run(const Config& cfg, int sten, double a, int64_t interval, Row& r) {
+  const int64_t L = std::lround(5.0 * a);
+  Sim s(L, L, L, cfg.threads);
+  r.cells = s.cells();
+  const double tau = 1.0, nu = (tau - 0.5) / 3.0, mu = nu;
+  const double Re = 0.2, Ca = 0.03;  // μγ̇a/Gs
+  const double shear = Re * nu / (a * a);
+  const double Uw = 0.5 * shear * double(L);
+  const double ks = 3.0 * mu * shear * a / Ca;  // κS = 3 Gs
+  CALL(lbib_sim_set_real(s, LBIB_OPT_TAU, tau));
+  CALL(lbib_sim_set_int(s, LBIB_OPT_STENCIL, sten));
+  const double vlo[3] = {-Uw, 0, 0}, vhi[3] = {Uw, 0, 0};
+  CALL(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_MOVING_WALL, vlo));
+  CALL(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, vhi));
+  const double zc = 0.5 * double(L - 1);
+  std::vector<double> u(size_t(3 * s.cells()), 0.0);
+  for (int64_t z = 0; z < L; ++z)
+    for (int64_t y = 0; y < L; ++y)
+      for (int64_t x = 0; x < L; ++x)
+        u[size_t(3 * (x + L * (y + L * z)))] = shear * (double(z) - zc);
+  CALL(lbib_sim_set_field(s, LBIB_FIELD_VELOCITY, u.data(), 3 * s.cells()));
+  const double centre[3] = {zc + 0.2, zc - 0.1, zc};
+  int32_t id = 0;
+  CALL(lbib_mesh_add_sphere(s, centre, a, subdivisions_for(a), &id));
+  CALL(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_NEO_HOOKEAN));
+  CALL(lbib_mesh_set_real(s, id, LBIB_MESH_KS, ks));
+  CALL(lbib_sim_set_int(s, LBIB_OPT_MEMBRANE_INTERVAL, interval));
+  const int64_t total = std::lround(cfg.capsule_strain / shear);
+  const int64_t early = std::lround((cfg.capsule_strain - 0.5) / shear);
+  Stepper t;
+  int32_t st = t.step(s, early);
+  double D_early = NAN, D = NAN, incl = NAN, vdrift = NAN, edge = NAN;
+  if (st == LBIB_OK) CALL(lbib_mesh_get_real(s, id, LBIB_MESH_TAYLOR_D, &D_early));
+  if (st == LBIB_OK) st = t.step(s, total - early);
+  r.timing(t, s.cells());
+  if (st == LBIB_EUNSTABLE) {
+    r.status = "unstable";
+    r.detail = first_words(lbib_last_error());
+    return NAN;
+  }
+  check(st, "lbib_sim_step");
+  CALL(lbib_mesh_get_real(s, id, LBIB_MESH_TAYLOR_D, &D));
+  CALL(lbib_mesh_get_real(s, id, LBIB_MESH_INCLINATION, &incl));
+  CALL(lbib_mesh_get_real(s, id, LBIB_MESH_VOLUME_DRIFT, &vdrift));
+  CALL(lbib_mesh_get_real(s, id, LBIB_MESH_EDGE_MEAN, &edge));
+  r.value = D;
+  r.reference = 25.0 / 12.0 * Ca;
+  r.error = std::fabs(D / r.reference - 1.0);
+  r.params = Params()("L", double(L))("Ca", Ca)("Re", Re)("shear", shear)("ks", ks)(
+                 "strain", cfg.capsule_strain)("settle", std::fabs(D - D_early) / D)(
+                 "inclination_deg", incl * 180.0 / kPi)("volume_drift", vdrift)("edge", edge)
+                 .str();
+  r.status = "ok";
+  return D;
+}
+
 void sweep_capsule(const Config& cfg, Csv& csv) {
   for (int sten : kStencils)
     for (double a : cfg.capsule_a) {
       Row base = Row::point("capsule_shear", "taylor_deformation", stencil_name(sten), "trt", a, 1.0);
+      guarded(csv, base, [&](Row& r) { capsule_run(cfg, sten, a, 1, r); });
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Multi-rate membranes: the capsule in shear above (φ2) with its model forces
+// evaluated every N steps (LBIB_OPT_MEMBRANE_INTERVAL) — error against theory and
+// cost per step for each N, and `hold` = |D(N) / D(1) − 1|, what the hold itself
+// adds (N = 1 is the capsule_shear run of the same radius, bit for bit).
+void sweep_hold(const Config& cfg, Csv& csv) {
+  for (double a : cfg.capsule_a) {
+    double D1 = NAN;
+    for (int64_t n : cfg.hold_N) {
+      Row base = Row::point("membrane_interval", "taylor_deformation", "phi2", "trt", a, 1.0);
       guarded(csv, base, [&](Row& r) {
-        const int64_t L = std::lround(5.0 * a);
-        Sim s(L, L, L, cfg.threads);
-        r.cells = s.cells();
-        const double tau = 1.0, nu = (tau - 0.5) / 3.0, mu = nu;
-        const double Re = 0.2, Ca = 0.03;  // μγ̇a/Gs
-        const double shear = Re * nu / (a * a);
-        const double Uw = 0.5 * shear * double(L);
-        const double ks = 3.0 * mu * shear * a / Ca;  // κS = 3 Gs
-        CALL(lbib_sim_set_real(s, LBIB_OPT_TAU, tau));
-        CALL(lbib_sim_set_int(s, LBIB_OPT_STENCIL, sten));
-        const double vlo[3] = {-Uw, 0, 0}, vhi[3] = {Uw, 0, 0};
-        CALL(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_MOVING_WALL, vlo));
-        CALL(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, vhi));
-        const double zc = 0.5 * double(L - 1);
-        std::vector<double> u(size_t(3 * s.cells()), 0.0);
-        for (int64_t z = 0; z < L; ++z)
-          for (int64_t y = 0; y < L; ++y)
-            for (int64_t x = 0; x < L; ++x)
-              u[size_t(3 * (x + L * (y + L * z)))] = shear * (double(z) - zc);
-        CALL(lbib_sim_set_field(s, LBIB_FIELD_VELOCITY, u.data(), 3 * s.cells()));
-        const double centre[3] = {zc + 0.2, zc - 0.1, zc};
-        int32_t id = 0;
-        CALL(lbib_mesh_add_sphere(s, centre, a, subdivisions_for(a), &id));
-        CALL(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_NEO_HOOKEAN));
-        CALL(lbib_mesh_set_real(s, id, LBIB_MESH_KS, ks));
-        const int64_t total = std::lround(cfg.capsule_strain / shear);
-        const int64_t early = std::lround((cfg.capsule_strain - 0.5) / shear);
-        Stepper t;
-        int32_t st = t.step(s, early);
-        double D_early = NAN, D = NAN, incl = NAN, vdrift = NAN, edge = NAN;
-        if (st == LBIB_OK) CALL(lbib_mesh_get_real(s, id, LBIB_MESH_TAYLOR_D, &D_early));
-        if (st == LBIB_OK) st = t.step(s, total - early);
-        r.timing(t, s.cells());
-        if (st == LBIB_EUNSTABLE) {
-          r.status = "unstable";
-          r.detail = first_words(lbib_last_error());
-          return;
-        }
-        check(st, "lbib_sim_step");
-        CALL(lbib_mesh_get_real(s, id, LBIB_MESH_TAYLOR_D, &D));
-        CALL(lbib_mesh_get_real(s, id, LBIB_MESH_INCLINATION, &incl));
-        CALL(lbib_mesh_get_real(s, id, LBIB_MESH_VOLUME_DRIFT, &vdrift));
-        CALL(lbib_mesh_get_real(s, id, LBIB_MESH_EDGE_MEAN, &edge));
-        r.value = D;
-        r.reference = 25.0 / 12.0 * Ca;
-        r.error = std::fabs(D / r.reference - 1.0);
-        r.params = Params()("L", double(L))("Ca", Ca)("Re", Re)("shear", shear)("ks", ks)(
-                       "strain", cfg.capsule_strain)("settle", std::fabs(D - D_early) / D)(
-                       "inclination_deg", incl * 180.0 / kPi)("volume_drift", vdrift)("edge", edge)
-                       .str();
-        r.status = "ok";
+        const double D = capsule_run(cfg, LBIB_STENCIL_PHI2, a, n, r);
+        if (n == 1) D1 = D;
+        r.params = Params()("N", double(n))("hold", std::fabs(D / D1 - 1.0)).str() + ";" + r.params;
       });
     }
+  }
 }
 
 // ---------------------------------------------------------------------------
@@ -814,13 +844,14 @@ const Sweep kSweeps[] = {
     {"taylor_green", sweep_taylor_green}, {"poiseuille", sweep_poiseuille},
     {"sphere_drag", sweep_sphere},        {"capsule_shear", sweep_capsule},
     {"stability_map", sweep_stability},   {"membrane_stiffness", sweep_membrane},
+    {"membrane_interval", sweep_hold},
 };
 
 int usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s (--reduced | --medium | --full) OUTDIR [--threads N] [--only name,name]\n"
                "sweeps: taylor_green poiseuille sphere_drag capsule_shear stability_map "
-               "membrane_stiffness\n",
+               "membrane_stiffness membrane_interval\n",
                argv0);
   return 2;
 }

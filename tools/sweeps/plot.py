@@ -11,6 +11,9 @@ Reads the CSVs that `lbib_sweep` wrote into CSVDIR and writes into IMGDIR:
                          tripped runs and the failure boundary per collision
   membrane_stiffness.png the (tau, kappa_S) plane of the capsule at rest, per
                          stencil and mesh, with the failure boundary
+  accuracy_membrane_interval.png  the capsule in shear with the model forces held
+                         for N steps: cost per step and the error the hold adds,
+                         against N
 
 and prints the table of the cheapest configuration per observable and target
 error, also written to CSVDIR/cheapest.md. With --splice, the table replaces
@@ -261,6 +264,48 @@ def plot_membrane(rows, imgdir):
     return path
 
 
+def plot_hold(rows, imgdir):
+    """Multi-rate membranes, per capsule radius: the CPU time per step against the
+    interval N (left) and the error the hold adds, |D(N)/D(1) - 1|, against N
+    (right); the error against theory is that of capsule_shear at N = 1."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        return None
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(9.6, 4.0))
+    radii = sorted({fnum(r["resolution"]) for r in ok})
+    for i, a in enumerate(radii):
+        g = sorted([r for r in ok if fnum(r["resolution"]) == a], key=lambda r: fnum(r["p"]["N"]))
+        colour = "C%d" % i
+        ns = [fnum(r["p"]["N"]) for r in g]
+        per = [1e3 * cost(r) / int(r["steps"]) for r in g]
+        ax.plot(ns, per, "o-", color=colour, ms=5, lw=1,
+                label="a = %g (error vs theory %.3g)" % (a, fnum(g[0]["error"])))
+        h = [(n, fnum(r["p"]["hold"])) for n, r in zip(ns, g) if n > 1]
+        if h:
+            bx.plot([n for n, _ in h], [max(v, FLOOR) for _, v in h], "o-", color=colour, ms=5, lw=1,
+                    label="a = %g" % a)
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("N (steps between model force evaluations)")
+    ax.set_ylabel("CPU ms per step")
+    ax.set_title("Capsule in shear (phi2): cost per step", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=6)
+    bx.set_xscale("log", base=2)
+    bx.set_yscale("log")
+    bx.set_xlabel("N (steps between model force evaluations)")
+    bx.set_ylabel("|D(N) / D(1) - 1|")
+    bx.set_title("Error the hold adds to the Taylor deformation", fontsize=9)
+    bx.grid(True, alpha=0.3)
+    if bx.lines:
+        bx.legend(fontsize=7)
+    fig.tight_layout()
+    path = os.path.join(imgdir, "accuracy_membrane_interval.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
 def config_text(r):
     bits = []
     if r["sweep"] in ("taylor_green", "poiseuille"):
@@ -322,7 +367,7 @@ def main(argv):
         raise SystemExit(__doc__)
     csvdir, imgdir = args
     os.makedirs(imgdir, exist_ok=True)
-    data = {n: read(csvdir, n) for n in ACCURACY + ["stability_map", "membrane_stiffness"]}
+    data = {n: read(csvdir, n) for n in ACCURACY + ["stability_map", "membrane_stiffness", "membrane_interval"]}
     if not any(data.values()):
         raise SystemExit("no sweep CSVs in %s" % csvdir)
     written = []
@@ -333,6 +378,8 @@ def main(argv):
         written.append(plot_stability(data["stability_map"], imgdir))
     if data["membrane_stiffness"]:
         written.append(plot_membrane(data["membrane_stiffness"], imgdir))
+    if data["membrane_interval"]:
+        written.append(plot_hold(data["membrane_interval"], imgdir))
     for p in written:
         if p:
             print("wrote", p)

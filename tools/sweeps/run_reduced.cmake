@@ -13,7 +13,7 @@ step(lbib_sweep "${SWEEP}" --reduced "${OUT}")
 if(PLOT)
   step(plot.py "${PYTHON}" "${SRC}/plot.py" "${OUT}" "${OUT}/img")
   foreach(png accuracy_taylor_green accuracy_poiseuille accuracy_sphere_drag accuracy_capsule_shear
-              stability_map membrane_stiffness)
+              stability_map membrane_stiffness accuracy_membrane_interval)
     if(NOT EXISTS "${OUT}/img/${png}.png")
       message(FATAL_ERROR "sweeps: plot.py did not write ${png}.png")
     endif()
