@@ -20,7 +20,11 @@ struct State {
 // Eight RBCs in a 24 x 24 x 32 box, two of them across the periodic z faces and
 // the rest at every height (so that meshes straddle the plane ranges of 2 and 3
 // threads), Skalak membranes driven by a body force and a host force on one mesh.
-void build(Sim& s, bool z_walls) {
+// scene 0: periodic; 1: walls in z; 2: walls in z, a solid plane at x = 2 (the
+// supports of the nodes near it are cut and renormalised) and the model forces held
+// for 3 steps (LBIB_OPT_MEMBRANE_INTERVAL).
+void build(Sim& s, int scene) {
+  const bool z_walls = scene >= 1;
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI3));
   const double body[3] = {2e-5, -1e-5, 0.5e-5};
   LBIB_ASSERT_OK(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body));
@@ -48,12 +52,18 @@ void build(Sim& s, bool z_walls) {
       LBIB_ASSERT_OK(lbib_mesh_set_forces(s, id, f.data(), 3 * nv));
     }
   }
+  if (scene == 2) {
+    std::vector<uint8_t> solid(24 * 24 * 32, 0);
+    for (size_t c = 2; c < solid.size(); c += 24) solid[c] = 1;  // x = 2 on every row
+    LBIB_ASSERT_OK(lbib_sim_set_solid(s, solid.data(), int64_t(solid.size())));
+    LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_MEMBRANE_INTERVAL, 3));
+  }
 }
 
-State run(int threads, bool z_walls, bool rebuild_every_step, int steps) {
+State run(int threads, int scene, bool rebuild_every_step, int steps) {
   Sim s(24, 24, 32);
   State st;
-  build(s, z_walls);
+  build(s, scene);
   if (::testing::Test::HasFatalFailure()) return st;
   EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads), LBIB_OK);
   const double body[3] = {2e-5, -1e-5, 0.5e-5};
@@ -88,7 +98,7 @@ State run(int threads, bool z_walls, bool rebuild_every_step, int steps) {
 }
 
 TEST(SuspensionCoupling, ThreadCountGivesBitIdenticalState) {
-  for (bool walls : {false, true}) {
+  for (int walls : {0, 1, 2}) {
     const State one = run(1, walls, false, 25);
     for (int threads : {2, 3}) {
       const State many = run(threads, walls, false, 25);
@@ -100,7 +110,7 @@ TEST(SuspensionCoupling, ThreadCountGivesBitIdenticalState) {
 }
 
 TEST(SuspensionCoupling, IncrementalResetEqualsFullRebuild) {
-  for (bool walls : {false, true}) {
+  for (int walls : {0, 1, 2}) {
     const State inc = run(2, walls, false, 25);
     const State full = run(2, walls, true, 25);
     EXPECT_EQ(inc.force, full.force) << "walls " << walls;
