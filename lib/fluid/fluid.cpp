@@ -738,6 +738,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       t = omp_get_thread_num();
 #endif
       const int64_t z0 = t * nz / nt, z1 = (t + 1) * nz / nt;
+      if (t == 0) hook->team(nt);
       if (z1 > z0) hook->begin(z0, z1);
       for (int64_t z = z0; z < z1; ++z) {
         hook->before(z, z0, z1);

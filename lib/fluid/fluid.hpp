@@ -95,7 +95,12 @@ inline double viscosity(double tau) { return (tau - 0.5) / 3.0; }
 // Before a thread steps its slab, begin(z0, z1); before it steps plane z,
 // before(z, z0, z1): these may write the rows of the force field of the planes of
 // the slab not yet stepped (the step reads a plane's force rows when it steps it).
+//
+// team(n) is called once per step by the first thread of the team (in no set
+// order with the other threads' calls): n threads share the planes (some slabs
+// may be empty when nz < n).
 struct PlaneHook {
+  virtual void team(int n) { (void)n; }
   virtual void begin(int64_t z0, int64_t z1) { (void)z0, (void)z1; }
   virtual void before(int64_t z, int64_t z0, int64_t z1) { (void)z, (void)z0, (void)z1; }
   virtual void plane(int64_t z, int64_t z0, int64_t z1) = 0;

@@ -5,18 +5,21 @@
 // Cost model. A step of a dense suspension moves ~0.25 nodes per lattice cell; the
 // fluid step costs ~2·19 memory transfers per cell, so the coupling can afford a
 // few dozen operations per node and no pass over the whole lattice:
-// - spreading runs in parallel over ranges of z planes, one per thread: each thread
-//   visits the meshes whose z extent reaches its planes and writes only the cells
-//   of its planes (no atomics, no private copies of the field), and every cell
-//   receives its terms in mesh and node order whatever the ranges, so the force
-//   field does not depend on the number of threads;
+// - spreading and interpolation run inside the fluid step, plane by plane on one
+//   slab of planes per thread (PlaneCoupling below): each thread writes only the
+//   cells of its planes (no atomics, no private copies of the field), and every
+//   cell receives its terms ordered by how many planes below it their mesh begins,
+//   then by mesh and node, so the force field does not depend on the number of
+//   threads (where a mesh spans more planes than the axis has, spreading runs
+//   before the step by ranges of planes instead, and a cell receives its terms in
+//   mesh and node order);
 // - the force field is not rebuilt every step: the row blocks (a cache line of
 //   cells or more) the last step spread into are marked, and only they are reset
 //   to the static field (body force + host field) before the next spreading (a
 //   full rebuild follows any outside change);
 // - interpolation needs u on the support cells only: u is computed once per step on
-//   the marked blocks (vectorised along the row: cheaper than picking the cells
-//   one by one), and the nodes gather it.
+//   the marked blocks of each plane as the plane becomes final (vectorised along
+//   the row: cheaper than picking the cells one by one), and the nodes gather it.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -194,15 +197,19 @@ struct PlaneCoupling final : fluid::PlaneHook {
   struct alignas(64) Thread {
     double spread_s = 0.0, interp_s = 0.0;
     int64_t frontier = 0;
+    // (first plane, mesh, last plane in the slab) of begin(), sized before the step:
+    // nothing inside the parallel region allocates (an exception there is fatal).
+    std::vector<std::array<int64_t, 3>> early;
   };
   std::vector<Thread> threads;
-  int team = 1;  // threads of the step
+  int nteam = 1;  // threads of the step (team())
 
   // The fields (F, body, mk, u, gathered) are set by the caller before the step.
   PlaneCoupling(const FluidT& fl_, const ibm::Domain& d, const std::vector<std::pair<int32_t, Mesh*>>& l,
                 int nthreads)
       : fl(fl_), dom(d), list(l), threads(size_t(nthreads)) {
     const int64_t nz = dom.n[2], nm = int64_t(list.size());
+    for (Thread& th : threads) th.early.reserve(size_t(nm));
     b.assign(size_t(nm), 0);
     t.assign(size_t(nm), 0);
     for (int64_t k = 0; k < nm; ++k) {
@@ -249,10 +256,11 @@ struct PlaneCoupling final : fluid::PlaneHook {
     int i = 0;
 #ifdef _OPENMP
     i = omp_get_thread_num();
-    if (i == 0) team = omp_get_num_threads();
 #endif
     return threads[size_t(i)];
   }
+
+  void team(int n) override { nteam = n; }
 
   // Resets the planes [frontier, q] of this thread's slab (q < z1).
   void ensure_reset(Thread& th, int64_t q) {
@@ -275,7 +283,8 @@ struct PlaneCoupling final : fluid::PlaneHook {
     // Meshes that began below the slab or across the seam: by first plane
     // (unwrapped below z0), then by mesh.
     const int64_t nz = dom.n[2];
-    std::vector<std::array<int64_t, 3>> early;  // (first plane, mesh, last plane in the slab)
+    std::vector<std::array<int64_t, 3>>& early = th.early;  // (first plane, mesh, last plane in the slab)
+    early.clear();
     for (size_t k = 0; k < b.size(); ++k) {
       if (b[k] < z0 && t[k] >= z0)
         early.push_back({b[k], int64_t(k), std::min(t[k], z1 - 1)});
@@ -314,7 +323,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
       const int32_t k = by_last[size_t(j)];
       if (b[size_t(k)] <= z0 || z >= z1 - 1) continue;
       Mesh& m = *list[size_t(k)].second;
-      ibm::interpolate_field<S>(dom, m.x.data(), m.nodes(), m.order.data(), u, m.v.data());
+      ibm::interpolate_field<S>(dom, m.x.data(), m.nodes(), m.order.data(), u, m.vnext.data());
       gathered[k] = 1;
     }
     th.interp_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
@@ -328,7 +337,7 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
   gathered_.assign(list.size(), 0);
   for (const auto& [id, m] : list) {
     (void)id;
-    m->v.resize(m->x.size());
+    m->vnext.resize(m->x.size());
   }
   return with_fluid([&](auto& fl) {
     return ibm::dispatch(stencil_, [&](auto tag) {
@@ -358,8 +367,8 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
         sp += th.spread_s;
         ip += th.interp_s;
       }
-      spread_seconds = before + sp / double(hook.team);
-      interp_seconds = ip / double(hook.team);
+      spread_seconds = before + sp / double(hook.nteam);
+      interp_seconds = ip / double(hook.nteam);
       return bad;
     });
   });
@@ -376,8 +385,10 @@ double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& li
     if (!gathered_[size_t(k)])
       ibm::dispatch(stencil_, [&](auto tag) {
         ibm::interpolate_field<decltype(tag)::value>(dom, m.x.data(), m.nodes(), m.order.data(), ucache_.data(),
-                                                    m.v.data());
+                                                    m.vnext.data());
       });
+    // (The step's velocities went to vnext: a step that fails leaves v as it was.)
+    std::swap(m.v, m.vnext);
     for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];
     for (int64_t i = 0; i < m.nodes(); ++i) {
       const double* v = &m.v[size_t(3 * i)];

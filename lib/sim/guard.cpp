@@ -100,7 +100,7 @@ void Simulation::take_snapshot() {
   parallel_copy(s.force, force_, threads_);
   s.last_body = last_body_;
   s.meshes.clear();
-  for (const auto& [id, m] : meshes_) s.meshes[id] = {m.x, m.v, m.force};
+  for (const auto& [id, m] : meshes_) s.meshes[id] = {m.x, m.v, m.force, m.held_valid ? m.held : std::vector<double>()};
 }
 
 void Simulation::unstable(const std::string& what) {
@@ -135,7 +135,10 @@ void Simulation::unstable(const std::string& what) {
       m.x = saved[0];
       m.v = saved[1];
       m.force = saved[2];
-      m.held_valid = false;  // held model forces were of later positions
+      // The held model forces of the good state: the restored run evaluates on the
+      // same steps as an uninterrupted one.
+      m.held = saved[3];
+      m.held_valid = !m.held.empty() && membrane_interval_ > 1;
     }
     msg << "; the simulation was returned to step " << s.step << ", its last good check";
     step_ = s.step;

@@ -123,6 +123,7 @@ void Simulation::set_stencil(ibm::Stencil s) {
 
 void Simulation::set_membrane_interval(int64_t n) {
   if (n < 1) fail(LBIB_EINVAL, "LBIB_OPT_MEMBRANE_INTERVAL must be >= 1 (1 = every step), got ", n);
+  if (n == membrane_interval_) return;  // setting it again keeps the hold
   membrane_interval_ = n;
   for (auto& [id, m] : meshes_) {
     (void)id;

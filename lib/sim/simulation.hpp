@@ -24,6 +24,7 @@ enum class Model : int { None = 0, Tether = 1, Skalak = 2, NeoHookean = 3 };
 struct Mesh {
   std::vector<double> x;         // positions, 3 per node (continuous: never wrapped)
   std::vector<double> v;         // node velocities of the last step (eq. 6.6)
+  std::vector<double> vnext;     // the step in progress writes them here first
   std::vector<double> force;     // total node forces of the last step (model + host)
   std::vector<double> host;      // host forces, persist until set again; empty = none
   std::vector<double> scratch;   // node forces of the step in progress
@@ -216,7 +217,8 @@ class Simulation {
     std::vector<float> pops_f;
     std::vector<double> force;
     std::array<double, 3> last_body{};
-    std::map<int32_t, std::array<std::vector<double>, 3>> meshes;  // x, v, force
+    // x, v, force, and the held model forces (empty unless they stand)
+    std::map<int32_t, std::array<std::vector<double>, 4>> meshes;
   };
   void take_snapshot();
   // The host replaced part of the state: the next step starts a new good state.

@@ -377,8 +377,35 @@ struct RecordingHook final : PlaneHook {
       : calls(size_t(g.nz)), slab0(size_t(g.nz), -1), slab1(size_t(g.nz), -1), prev(size_t(g.nz), -2),
         u(size_t(3 * g.cells()), -9.0) {}
   std::vector<int64_t> last_inside = std::vector<int64_t>(64, -1);  // per slab start
+  // Event order: a counter stamped on every call.
+  std::atomic<int> seq{0};
+  std::atomic<int> teams{0};
+  int team_seq = -1, team_n = 0;
+  std::vector<int> begin_seq = std::vector<int>(64, -1), before_seq = std::vector<int>(64, -1),
+                   plane_seq = std::vector<int>(64, -1);
+  std::vector<std::atomic<int>> befores = std::vector<std::atomic<int>>(64);
+  void team(int n) override {
+    ++teams;
+    team_seq = seq++;
+    team_n = n;
+  }
+  void begin(int64_t z0, int64_t) override { begin_seq[size_t(z0)] = seq++; }
+  // before(z) writes the force rows of plane z into `late` (from F): the step
+  // reads them when it steps plane z, so the hooked step equals the plain one only
+  // if before(z) comes first.
+  double* late = nullptr;
+  void before(int64_t z, int64_t, int64_t) override {
+    ++befores[size_t(z)];
+    before_seq[size_t(z)] = seq++;
+    if (late) {
+      const Grid& g = fl->grid();
+      const int64_t n = 3 * g.nx * g.ny;
+      std::copy(F + n * z, F + n * (z + 1), late + n * z);
+    }
+  }
   void plane(int64_t z, int64_t z0, int64_t z1) override {
     const Grid& g = fl->grid();
+    plane_seq[size_t(z)] = seq++;
     ++calls[size_t(z)];
     slab0[size_t(z)] = z0;
     slab1[size_t(z)] = z1;
@@ -415,7 +442,9 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
         h.fl = &p.opt;
         h.F = F;
         h.body = p.body;
-        ASSERT_EQ(p.opt.step(r, F, p.body, threads, &h), -1);
+        std::vector<double> late(p.force.size(), 0.0);
+        if (F) h.late = late.data();
+        ASSERT_EQ(p.opt.step(r, F ? late.data() : nullptr, p.body, threads, &h), -1);
         ASSERT_EQ(plain.step(r, F, p.body, threads), -1);
         ASSERT_EQ(p.opt.populations(), plain.populations()) << s.name << ", threads " << threads;
         int bad = 0;
@@ -429,6 +458,20 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
             bad += h.prev[size_t(z)] != (z - 1 > h.slab0[size_t(z)] ? z - 1 : -1);
         }
         EXPECT_EQ(bad, 0) << s.name << ", threads " << threads;
+        // team() once; begin() of a slab before its first before(); each
+        // plane's before() once, in order within the slab, and before the plane
+        // below it is told final (which needs this plane stepped).
+        int order = 0;
+        order += h.teams != 1 || h.team_seq < 0 || h.team_n < 1 || h.team_n > threads;
+        for (int64_t z = 0; z < g.nz; ++z) {
+          const int64_t z0 = h.slab0[size_t(z)];
+          order += h.befores[size_t(z)] != 1;
+          order += !(h.begin_seq[size_t(z0)] >= 0 && h.begin_seq[size_t(z0)] < h.before_seq[size_t(z)]);
+          if (z > z0) order += !(h.before_seq[size_t(z - 1)] < h.before_seq[size_t(z)]);
+          if (z > z0 + 1 && z < h.slab1[size_t(z)]) order += !(h.before_seq[size_t(z)] < h.plane_seq[size_t(z - 1)]);
+          order += !(h.before_seq[size_t(z)] < h.plane_seq[size_t(z)]);
+        }
+        EXPECT_EQ(order, 0) << s.name << ", threads " << threads;
         int mismatches = 0;
         std::vector<double> after(size_t(3 * g.nx), 0.0);
         for (int64_t z = 0; z < g.nz; ++z)

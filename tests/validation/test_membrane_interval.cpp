@@ -42,7 +42,7 @@ int32_t relaxing_capsule(Sim& s, double ks, int64_t interval) {
   return id;
 }
 
-std::vector<double> positions(const Sim& s, int32_t id) {
+std::vector<double> positions(const lbib_sim* s, int32_t id) {
   int64_t nv = 0;
   EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
   std::vector<double> x(static_cast<size_t>(3 * nv));
@@ -50,7 +50,7 @@ std::vector<double> positions(const Sim& s, int32_t id) {
   return x;
 }
 
-std::vector<double> forces(const Sim& s, int32_t id) {
+std::vector<double> forces(const lbib_sim* s, int32_t id) {
   int64_t nv = 0;
   EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
   std::vector<double> f(static_cast<size_t>(3 * nv));
@@ -81,6 +81,11 @@ TEST(MembraneInterval, ForcesAreEvaluatedEveryNStepsAndHeld) {
     // make the model forces evaluate; new positions do, at once, off the beat.
     for (double& h : host) h *= -1.01;
     ASSERT_EQ(lbib_mesh_set_forces(s, id, host.data(), int64_t(len)), LBIB_OK);
+    // Setting the interval it already has keeps the hold (a host that re-applies
+    // its options every call).
+    if (step == 10) {
+      ASSERT_EQ(lbib_sim_set_int(s, LBIB_OPT_MEMBRANE_INTERVAL, 3), LBIB_OK);
+    }
     if (step == 7) {
       std::vector<double> x = positions(s, id);
       for (size_t i = 0; i < x.size(); i += 3) x[i] += 0.01;
@@ -208,6 +213,76 @@ TEST(MembraneInterval, BadValuesAreRefusedAndChangeNothing) {
   ASSERT_EQ(lbib_sim_get_generation(s, &g1), LBIB_OK);
   EXPECT_EQ(g0, g1);
   EXPECT_EQ(lbib_sim_set_int(nullptr, LBIB_OPT_MEMBRANE_INTERVAL, 2), LBIB_EINVAL);
+}
+
+}  // namespace
+
+namespace {
+
+// Whatever changes the model forces at given positions, set from outside, ends the
+// hold at the next step: the forces of that step are the new model's at the current
+// positions. (Host forces do not end it: ForcesAreEvaluatedEveryNStepsAndHeld.)
+TEST(MembraneInterval, ModelChangesEndTheHold) {
+  struct Change {
+    const char* name;
+    void (*apply)(lbib_sim*, int32_t);
+  };
+  const Change changes[] = {
+      {"modulus", [](lbib_sim* s, int32_t id) { EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_KS, 7e-3), LBIB_OK); }},
+      {"model",
+       [](lbib_sim* s, int32_t id) {
+         EXPECT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_NEO_HOOKEAN), LBIB_OK);
+       }},
+      {"reference",
+       [](lbib_sim* s, int32_t id) {
+         std::vector<double> x = positions(s, id);
+         for (size_t i = 0; i < x.size(); i += 3) x[i] *= 1.01;
+         EXPECT_EQ(lbib_mesh_set_reference(s, id, x.data(), int64_t(x.size())), LBIB_OK) << lbib_last_error();
+       }},
+      {"anchors",
+       [](lbib_sim* s, int32_t id) {
+         EXPECT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_TETHER), LBIB_OK);
+         EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, 1e-2), LBIB_OK);
+         EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK);  // a tether force is held now (step 2)
+         std::vector<double> a = positions(s, id);
+         for (double& v : a) v += 0.05;
+         EXPECT_EQ(lbib_mesh_set_anchors(s, id, a.data(), int64_t(a.size())), LBIB_OK);
+       }},
+  };
+  for (const Change& c : changes) {
+    SCOPED_TRACE(c.name);
+    Sim s(20, 20, 20);
+    const int32_t id = relaxing_capsule(s, 5e-3, 8);
+    ASSERT_EQ(lbib_sim_step(s, 1), LBIB_OK);  // step 0: evaluated, held until step 8
+    c.apply(s, id);
+    std::vector<double> want(positions(s, id).size());
+    ASSERT_EQ(lbib_mesh_eval_forces(s, id, want.data(), int64_t(want.size())), LBIB_OK);
+    ASSERT_EQ(lbib_sim_step(s, 1), LBIB_OK);
+    EXPECT_LE(max_diff(forces(s, id), want), 0.0) << "the step after the change applies the new forces";
+  }
+}
+
+// A rollback returns to the held forces of the good state: the run that tripped,
+// rolled back and went on ends bit-identical to one that never tripped.
+TEST(MembraneInterval, RollbackKeepsTheHold) {
+  auto run = [](bool trip) {
+    Sim s(20, 20, 20);
+    const int32_t id = relaxing_capsule(s, 5e-3, 4);
+    EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 6), LBIB_OK);
+    EXPECT_EQ(lbib_sim_step(s, 7), LBIB_OK);  // good state at step 6 (held since step 4)
+    if (trip) {
+      EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 1e-12), LBIB_OK);
+      EXPECT_EQ(lbib_sim_step(s, 1), LBIB_EUNSTABLE);
+      int64_t step = 0;
+      EXPECT_EQ(lbib_sim_get_step(s, &step), LBIB_OK);
+      EXPECT_EQ(step, 6) << "rolled back to the last good check";
+      EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 0.2), LBIB_OK);
+      EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK);  // step 6 again
+    }
+    EXPECT_EQ(lbib_sim_step(s, 8), LBIB_OK);
+    return positions(s, id);
+  };
+  EXPECT_EQ(run(true), run(false));
 }
 
 }  // namespace

@@ -4,7 +4,10 @@
 // and the force field must hold exactly what went in (no stale spreading left).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "sim_fixture.hpp"
@@ -217,6 +220,123 @@ TEST(SuspensionCoupling, MidRunChangesAndThinBoxes) {
       EXPECT_EQ(ref.x, inc.x) << "nz " << nz << ", " << threads << " threads";
     }
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Many small overlapping clusters of marker points (tethered, with host forces) at
+// random heights, a fifth of them across the periodic seam, in thin boxes: slabs
+// of one or two planes with 5 and 8 threads, empty slabs, meshes reaching into the
+// next slab and wrapping, and the fallback where a support spans the whole axis.
+// The run must not depend on the thread count, and the incremental reset must equal
+// a rebuild; reversing the order the meshes are added must change the force field
+// (so that the comparison sees a change of the order of the terms in a cell).
+struct Clusters {
+  int64_t nx, ny, nz;
+  bool walls;
+  int stencil, count, points;
+  double zspread;
+  bool spheres;
+  int interval;
+};
+
+State run_clusters(const Clusters& c, int threads, bool rebuild, bool reverse) {
+  Sim s(c.nx, c.ny, c.nz);
+  State st;
+  EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_STENCIL, c.stencil), LBIB_OK);
+  const double body[3] = {1e-5, 2e-6, -3e-6};
+  EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), LBIB_OK);
+  if (c.walls) {
+    const double lid[3] = {0.01, 0.0, 0.0};
+    EXPECT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_WALL, nullptr), LBIB_OK);
+    EXPECT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, lid), LBIB_OK);
+  }
+  std::mt19937 gen(7);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::vector<std::vector<double>> xs, fs;
+  for (int k = 0; k < c.count; ++k) {
+    const double cx = 10 + 4 * uni(gen), cy = 10 + 4 * uni(gen);
+    double cz = c.walls ? 1.0 + double(c.nz - 2) * uni(gen) : double(c.nz) * uni(gen) - 0.5;
+    if (!c.walls && k % 5 == 0) cz = double(c.nz) - 0.6 + 0.5 * uni(gen);  // across the seam
+    std::vector<double> x, f;
+    for (int i = 0; i < c.points; ++i) {
+      x.push_back(cx + 1.5 * uni(gen));
+      x.push_back(cy + 1.5 * uni(gen));
+      double z = cz + c.zspread * (uni(gen) - 0.5);
+      if (c.walls) z = std::min(std::max(z, 0.2), double(c.nz) - 1.2);
+      x.push_back(z);
+    }
+    for (size_t i = 0; i < x.size(); ++i) f.push_back(1e-4 * (uni(gen) - 0.5));
+    xs.push_back(x);
+    fs.push_back(f);
+  }
+  if (reverse) {
+    std::reverse(xs.begin(), xs.end());
+    std::reverse(fs.begin(), fs.end());
+  }
+  for (size_t k = 0; k < xs.size(); ++k) {
+    int32_t id = 0;
+    EXPECT_EQ(lbib_mesh_add(s, xs[k].data(), c.points, nullptr, 0, &id), LBIB_OK) << lbib_last_error();
+    EXPECT_EQ(lbib_mesh_set_forces(s, id, fs[k].data(), int64_t(fs[k].size())), LBIB_OK);
+    EXPECT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_TETHER), LBIB_OK);
+    EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, 1e-3), LBIB_OK);
+  }
+  for (int k = 0; k < (c.spheres ? 3 : 0); ++k) {
+    const double centre[3] = {12.0 + k, 12.0, c.walls ? 3.0 + k : 0.3 + 2.0 * k};
+    int32_t id = 0;
+    EXPECT_EQ(lbib_mesh_add_sphere(s, centre, 2.2, 1, &id), LBIB_OK);
+    EXPECT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_SKALAK), LBIB_OK);
+    EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_KS, 1e-3), LBIB_OK);
+  }
+  EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_MEMBRANE_INTERVAL, c.interval), LBIB_OK);
+  EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads), LBIB_OK);
+  EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 10.0), LBIB_OK);
+  for (int k = 0; k < 12; ++k) {
+    if (rebuild) {
+      EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), LBIB_OK);
+    }
+    EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+  }
+  st.force = s.field(LBIB_FIELD_FORCE);
+  st.velocity = s.field(LBIB_FIELD_VELOCITY);
+  int64_t count = 0;
+  EXPECT_EQ(lbib_mesh_count(s, &count), LBIB_OK);
+  std::vector<int32_t> ids(static_cast<size_t>(count));
+  EXPECT_EQ(lbib_mesh_get_ids(s, ids.data(), count), LBIB_OK);
+  for (int32_t id : ids) {
+    int64_t nv = 0;
+    EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
+    std::vector<double> x(static_cast<size_t>(3 * nv));
+    EXPECT_EQ(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), LBIB_OK);
+    st.x.insert(st.x.end(), x.begin(), x.end());
+  }
+  return st;
+}
+
+TEST(SuspensionCoupling, OverlappingClustersInThinSlabs) {
+  const Clusters scenes[] = {
+      {48, 48, 8, false, LBIB_STENCIL_PHI4, 60, 6, 3.0, false, 1},   // slabs of 1-2 planes at 5, 8 threads
+      {64, 64, 5, true, LBIB_STENCIL_PHI3, 60, 4, 2.0, false, 1},    // walls, empty slabs at 8 threads
+      {80, 64, 4, false, LBIB_STENCIL_PHI4, 30, 6, 4.0, false, 1},   // support spans the axis: fallback
+      {28, 28, 24, false, LBIB_STENCIL_PHI4C, 80, 8, 20.0, true, 3}, // tall clusters, membranes held
+  };
+  for (const Clusters& c : scenes) {
+    SCOPED_TRACE("box " + std::to_string(c.nx) + "x" + std::to_string(c.ny) + "x" + std::to_string(c.nz));
+    const State one = run_clusters(c, 1, false, false);
+    for (int threads : {2, 5, 8}) {
+      const State many = run_clusters(c, threads, false, false);
+      EXPECT_EQ(one.force, many.force) << threads << " threads";
+      EXPECT_EQ(one.velocity, many.velocity) << threads << " threads";
+      EXPECT_EQ(one.x, many.x) << threads << " threads";
+    }
+    const State full = run_clusters(c, 3, true, false);
+    EXPECT_EQ(one.force, full.force) << "rebuild every step";
+    EXPECT_EQ(one.x, full.x) << "rebuild every step";
+  }
+  const State fwd = run_clusters(scenes[0], 1, false, false), rev = run_clusters(scenes[0], 1, false, true);
+  EXPECT_NE(fwd.force, rev.force) << "the order of the terms in a cell must show in the comparison";
 }
 
 }  // namespace

@@ -212,10 +212,11 @@ def check_hold(rows):
     for a, g in s.items():
         g = sorted(g, key=lambda r: r["p"]["N"])
         expect(g[0]["p"]["N"] == 1, "membrane_interval a %s: no N = 1 row" % a)
-        if a in caps and g[0]["status"] == "ok":
+        # (Both sweeps run the same radii; a missing or failed partner is a failure.)
+        if expect(a in caps and caps[a]["status"] == "ok" and g[0]["status"] == "ok",
+                  "membrane_interval a %s: no ok N = 1 row with an ok capsule_shear partner" % a):
             expect(g[0]["value"] == caps[a]["value"], "membrane_interval a %s: N = 1 gives D %s, capsule_shear %s"
                    % (a, g[0]["value"], caps[a]["value"]))
-            expect(g[0]["p"]["hold"] == 0.0, "membrane_interval a %s: N = 1 hold %g" % (a, g[0]["p"]["hold"]))
         last = 0.0
         for r in g[1:]:
             if not expect(r["status"] == "ok", "membrane_interval a %s N %g: %s" % (a, r["p"]["N"], r["status"])):

@@ -156,6 +156,8 @@ int info_checkpoint(const std::string& path) {
   lbib_sim_get_int(raw, LBIB_OPT_COLLISION, &coll);
   lbib_sim_get_int(raw, LBIB_OPT_PRECISION, &prec);
   lbib_sim_get_int(raw, LBIB_OPT_STENCIL, &stencil);
+  int64_t interval = 1;
+  lbib_sim_get_int(raw, LBIB_OPT_MEMBRANE_INTERVAL, &interval);
   lbib_sim_get_real(raw, LBIB_OPT_TAU, &tau);
   lbib_sim_get_real(raw, LBIB_OPT_TRT_MAGIC, &magic);
   const char* colls[] = {"BGK", "TRT", "MRT"};
@@ -172,7 +174,9 @@ int info_checkpoint(const std::string& path) {
               num((tau - 0.5) / 3).c_str(),
               coll == LBIB_COLLISION_TRT ? (", magic " + num(magic)).c_str() : "",
               prec == LBIB_PRECISION_FLOAT ? "float" : "double");
-  std::printf("  ibm         stencil %s\n", stencil >= 2 && stencil <= 5 ? stencils[stencil] : "?");
+  std::printf("  ibm         stencil %s", stencil >= 2 && stencil <= 5 ? stencils[stencil] : "?");
+  if (interval > 1) std::printf(", membrane forces every %lld steps", static_cast<long long>(interval));
+  std::printf("\n");
 
   const int64_t cells = nx * ny * nz;
   std::vector<double> rho(static_cast<std::size_t>(cells)), u(static_cast<std::size_t>(3 * cells));

@@ -184,6 +184,8 @@ BAD = [
      '[domain]\nsize = [32, 16, 16]\n[boundaries]\nz = "wall"\n'
      '[[mesh]]\ngenerator = "ellipsoid"\ncentre = [16, 8, 12]  # <-\nsemi_axes = [6, 3, 4]\n',
      "mesh[1].centre", "reaches the wall at z = 15.5"),
+    ("membrane interval 0", '[domain]\nsize = [8, 8, 8]\n[ibm]\nmembrane_interval = 0  # <-\n',
+     "ibm.membrane_interval", "expected an integer >= 1"),
     ("periodic faces not in pairs", '[domain]\nsize = [8, 8, 8]\n[boundaries]\nxmin = "wall"  # <-\n',
      "boundaries.xmin", "periodic faces come in pairs"),
     ("VTK output asking for fewer fields",
@@ -353,6 +355,13 @@ def test_info():
     check(r.returncode == 0 and "step        20" in r.stdout and "domain      16 x 8 x 16" in r.stdout
           and "162 vertices, 320 triangles, model tether, k_tether 0.05" in r.stdout,
           f"info checkpoint: {r.stdout} {r.stderr}")
+    # The membrane interval of a scene reaches the library and its checkpoints.
+    held = write("held.toml", SMALL.replace('stencil = "phi4"', 'stencil = "phi4"\nmembrane_interval = 3'))
+    r = lbib("run", held, "--steps", "6", "--checkpoint-every", "6", "-q", "--out", os.path.join(ARGS.work, "held"))
+    check(r.returncode == 0, f"run with membrane_interval: {r.stderr}")
+    r = lbib("info", os.path.join(ARGS.work, "held", "small_000006.lbchk"))
+    check(r.returncode == 0 and "stencil phi4, membrane forces every 3 steps" in r.stdout,
+          f"info of a held run: {r.stdout} {r.stderr}")
     junk = write("junk.bin", "not a checkpoint at all\n")
     r = lbib("info", junk)
     check(r.returncode == 2 and "junk.bin" in r.stderr and "LBIB_E" in r.stderr, f"info junk: {r.stderr}")
