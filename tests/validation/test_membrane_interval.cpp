@@ -42,21 +42,17 @@ int32_t relaxing_capsule(Sim& s, double ks, int64_t interval) {
   return id;
 }
 
-std::vector<double> positions(const lbib_sim* s, int32_t id) {
+// A per-node array of a mesh (3 per node) through one of the lbib_mesh_copy_* calls.
+std::vector<double> copy_nodes(const lbib_sim* s, int32_t id,
+                               int32_t (*copy)(const lbib_sim*, int32_t, double*, int64_t)) {
   int64_t nv = 0;
   EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
-  std::vector<double> x(static_cast<size_t>(3 * nv));
-  EXPECT_EQ(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), LBIB_OK);
-  return x;
+  std::vector<double> v(static_cast<size_t>(3 * nv));
+  EXPECT_EQ(copy(s, id, v.data(), 3 * nv), LBIB_OK);
+  return v;
 }
-
-std::vector<double> forces(const lbib_sim* s, int32_t id) {
-  int64_t nv = 0;
-  EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
-  std::vector<double> f(static_cast<size_t>(3 * nv));
-  EXPECT_EQ(lbib_mesh_copy_forces(s, id, f.data(), 3 * nv), LBIB_OK);
-  return f;
-}
+std::vector<double> positions(const lbib_sim* s, int32_t id) { return copy_nodes(s, id, lbib_mesh_copy_positions); }
+std::vector<double> forces(const lbib_sim* s, int32_t id) { return copy_nodes(s, id, lbib_mesh_copy_forces); }
 
 double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
   double d = 0.0;

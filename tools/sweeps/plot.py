@@ -284,21 +284,16 @@ def plot_hold(rows, imgdir):
         if h:
             bx.plot([n for n, _ in h], [max(v, FLOOR) for _, v in h], "o-", color=colour, ms=5, lw=1,
                     label="a = %g" % a)
-    ax.set_xscale("log", base=2)
-    ax.set_yscale("log")
-    ax.set_xlabel("N (steps between model force evaluations)")
-    ax.set_ylabel("CPU ms per step")
-    ax.set_title("Capsule in shear (phi2): cost per step", fontsize=9)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=6)
-    bx.set_xscale("log", base=2)
-    bx.set_yscale("log")
-    bx.set_xlabel("N (steps between model force evaluations)")
-    bx.set_ylabel("|D(N) / D(1) - 1|")
-    bx.set_title("Error the hold adds to the Taylor deformation", fontsize=9)
-    bx.grid(True, alpha=0.3)
-    if bx.lines:
-        bx.legend(fontsize=7)
+    for axes, ylabel, title, fs in ((ax, "CPU ms per step", "Capsule in shear (phi2): cost per step", 6),
+                                    (bx, "|D(N) / D(1) - 1|", "Error the hold adds to the Taylor deformation", 7)):
+        axes.set_xscale("log", base=2)
+        axes.set_yscale("log")
+        axes.set_xlabel("N (steps between model force evaluations)")
+        axes.set_ylabel(ylabel)
+        axes.set_title(title, fontsize=9)
+        axes.grid(True, alpha=0.3)
+        if axes.lines:
+            axes.legend(fontsize=fs)
     fig.tight_layout()
     path = os.path.join(imgdir, "accuracy_membrane_interval.png")
     fig.savefig(path, dpi=DPI)
