@@ -228,6 +228,17 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
   }
 }
 
+// Why spreading and interpolation loop over nodes one at a time (not vectorised):
+// the W³ support cells of a node are scattered rows of the field, so a vector over
+// nodes needs gathers (and scatters with conflicts for spreading). Both were tried
+// for φ2 interpolation on the reference machine (AMD Zen 5, AVX-512): eight nodes
+// per vector with AVX-512 gathers ran 1.5× slower warm and 1.7× slower from memory
+// than this loop, and the same batch written for the auto-vectoriser was not
+// vectorised by GCC 12 ("no vectype" for the batch arrays, "control flow" for the
+// periodic wrap) and ran 3–5× slower (docs/performance.md). Within a node the
+// support is fully unrolled (W is a template constant) and the weights are
+// computed once per axis.
+//
 // eq. 6.6 from a velocity field u (AoS, 3 per cell) that holds the velocity at least
 // on every support cell of the nodes: U_i = Σ_X u(X) δ(X − x_i), nodes visited in
 // `order` (or nullptr: 0..n-1).
