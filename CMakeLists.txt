@@ -38,7 +38,10 @@ endif()
 add_library(lbib_warnings INTERFACE)
 target_compile_options(lbib_warnings INTERFACE
   $<$<COMPILE_LANGUAGE:C,CXX>:-Wall -Wextra -Wpedantic>
-  $<$<AND:$<BOOL:${LBIB_WERROR}>,$<COMPILE_LANGUAGE:C,CXX>>:-Werror>)
+  $<$<AND:$<BOOL:${LBIB_WERROR}>,$<COMPILE_LANGUAGE:C,CXX>>:-Werror>
+  # Without OpenMP the parallel loops run serially and their pragmas are ignored
+  # on purpose (LBIB_OPENMP=OFF builds with warnings as errors too).
+  $<$<AND:$<NOT:$<BOOL:${LBIB_OPENMP}>>,$<COMPILE_LANGUAGE:C,CXX>>:-Wno-unknown-pragmas>)
 
 add_library(lbib_options INTERFACE)
 if(LBIB_NATIVE)

@@ -626,6 +626,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
   int64_t first_bad = std::numeric_limits<int64_t>::max();
   int suspect = 0;
   const int64_t chunk = std::max<int64_t>(1, rows / (16 * int64_t(nthreads)));
+  (void)chunk;  // unused without OpenMP
   // Small blocks run serially: a parallel region costs more than it saves there.
 #pragma omp parallel num_threads(nthreads) reduction(min : first_bad) reduction(| : suspect) if (nx * ny * nz >= 16384)
   {
