@@ -289,6 +289,11 @@ int64_t first_unsupported(const Domain& d, const double* x, int64_t n) {
   return -1;
 }
 
+// spread and interpolate below are the plain forms of eqs. 6.5 and 6.6 over
+// node_stencil, node by node: the tests' references for spread_planes and
+// interpolate_field (which share the general path with them on purpose only in
+// node_stencil itself, so that a slip in either loop shows).
+//
 // eq. 6.5: field[3*cell + a] += Σ_i F_i,a δ(X − x_i). Every node must be supported.
 template <Stencil S>
 void spread(const Domain& d, const double* x, const double* F, int64_t n, double* field) {

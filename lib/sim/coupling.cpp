@@ -35,21 +35,6 @@ namespace lbib::sim {
 
 namespace {
 
-// Does the z extent [zlo, zhi] of a mesh, widened by any stencil's reach, touch a
-// plane of [a, e) (wrapped on a periodic z axis)?
-bool reaches(double zlo, double zhi, int64_t a, int64_t e, int64_t nz, bool periodic) {
-  int64_t f0 = int64_t(std::floor(zlo)) - 1, f1 = int64_t(std::floor(zhi)) + 2;  // planes of φ2…φ4c
-  if (!periodic) {
-    f0 = std::max<int64_t>(f0, 0);
-    f1 = std::min<int64_t>(f1, nz - 1);
-    return f0 < e && f1 >= a;
-  }
-  if (f1 - f0 + 1 >= nz) return true;
-  const int64_t s = ((f0 % nz) + nz) % nz, t = s + (f1 - f0);
-  if (t < nz) return s < e && t >= a;
-  return (s < e && nz - 1 >= a) || (0 < e && t - nz >= a);
-}
-
 // Calls fn(x0, x1) for each maximal run of set bits of a block mask (block b: cells
 // [b << shift, (b + 1) << shift), clipped to nx).
 template <class Fn>
@@ -132,8 +117,10 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int
   const bool incremental = force_incremental_;
   const uint64_t old = prepare_spread();
   const ibm::Marks mk{row_mark_.data(), row_bits_.data(), stamp_, block_shift_};
-  // Plane ranges: one per thread while every stencil fits (a node's support then
-  // holds each wrapped plane once).
+  // Only where a mesh spans more planes than the axis has (thin periodic boxes,
+  // fluid_step_coupled): plane ranges, one per thread while every stencil fits (a
+  // node's support then holds each wrapped plane once). Every mesh is offered to
+  // every range; spread_planes drops the nodes that miss it.
   const int64_t ranges = nz >= 4 ? std::min<int64_t>(nthreads, nz) : 1;
 #pragma omp parallel for schedule(static, 1) num_threads(int(ranges)) if (ranges > 1)
   for (int64_t r = 0; r < ranges; ++r) {
@@ -142,7 +129,6 @@ void Simulation::spread_meshes(const ibm::Domain& dom, const MeshList& list, int
     if (incremental) reset_spread_rows(ranges > 1 ? z0 * grid_.ny : 0, ranges > 1 ? z1 * grid_.ny : rows, old);
     for (const auto& [id, m] : list) {
       (void)id;
-      if (ranges > 1 && !reaches(m->zlo, m->zhi, z0, z1, nz, dom.periodic[2])) continue;
       ibm::dispatch(stencil_, [&](auto tag) {
         ibm::spread_planes<decltype(tag)::value>(dom, m->x.data(), m->scratch.data(), m->nodes(), m->order.data(),
                                                  force_.data(), z0, z1, mk);
@@ -182,10 +168,10 @@ struct PlaneCoupling final : fluid::PlaneHook {
   ibm::Marks mk;
   double* u = nullptr;
   uint8_t* gathered = nullptr;
-  // Spreading: on, whether the blocks marked `old` are reset first, and the reset.
-  bool spread = false, incremental = false;
-  uint64_t old = 0;
-  std::function<void(int64_t, int64_t)> reset;  // rows [r0, r1) marked `old`
+  // Spreading: on, and the reset of the rows [r0, r1) the last step spread into
+  // (empty when the field was rebuilt before the step).
+  bool spread = false;
+  std::function<void(int64_t, int64_t)> reset;
   // Support planes of each mesh: first b in [0, nz), last t (beyond nz - 1 where the
   // support wraps across a periodic seam); clipped at walls.
   std::vector<int64_t> b, t;
@@ -227,8 +213,8 @@ struct PlaneCoupling final : fluid::PlaneHook {
       b[size_t(k)] = lo;
       t[size_t(k)] = hi;
     }
-    index(b, by_first, first_at, false);
-    index(t, by_last, last_at, true);
+    index(b, by_first, first_at);
+    index(t, by_last, last_at);
   }
 
   // Does every mesh span at most nz planes (so that its planes are distinct)?
@@ -240,7 +226,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
 
   // Mesh indices grouped by plane key[k] (in mesh order within a plane); keys
   // beyond nz - 1 are left out.
-  void index(const std::vector<int64_t>& key, std::vector<int32_t>& by, std::vector<int32_t>& at, bool) const {
+  void index(const std::vector<int64_t>& key, std::vector<int32_t>& by, std::vector<int32_t>& at) const {
     const int64_t nz = dom.n[2];
     at.assign(size_t(nz + 1), 0);
     for (int64_t v : key)
@@ -265,14 +251,18 @@ struct PlaneCoupling final : fluid::PlaneHook {
   // Resets the planes [frontier, q] of this thread's slab (q < z1).
   void ensure_reset(Thread& th, int64_t q) {
     if (q < th.frontier) return;
-    if (incremental) reset(th.frontier * dom.n[1], (q + 1) * dom.n[1]);
+    if (reset) reset(th.frontier * dom.n[1], (q + 1) * dom.n[1]);
     th.frontier = q + 1;
   }
 
   void spread_mesh(Thread& th, int64_t k, int64_t lo, int64_t hi) {
     ensure_reset(th, hi);
     const Mesh& m = *list[size_t(k)].second;
-    ibm::spread_planes<S>(dom, m.x.data(), m.scratch.data(), m.nodes(), m.order.data(), F, lo, hi + 1, mk);
+    // A mesh whose every support plane is in [lo, hi] spreads unrestricted (the
+    // same writes, without the per-node test of the range): most meshes.
+    const bool whole = b[size_t(k)] >= lo && t[size_t(k)] <= hi;
+    ibm::spread_planes<S>(dom, m.x.data(), m.scratch.data(), m.nodes(), m.order.data(), F, whole ? 0 : lo,
+                          whole ? 0 : hi + 1, mk);
   }
 
   void begin(int64_t z0, int64_t z1) override {
@@ -347,9 +337,9 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
       const auto c0 = std::chrono::steady_clock::now();
       hook.spread = hook.spans_fit();
       if (hook.spread) {
-        hook.incremental = force_incremental_;
-        hook.old = prepare_spread();
-        hook.reset = [this, old = hook.old](int64_t r0, int64_t r1) { reset_spread_rows(r0, r1, old); };
+        const bool incremental = force_incremental_;  // (prepare_spread rebuilds otherwise)
+        const uint64_t old = prepare_spread();
+        if (incremental) hook.reset = [this, old](int64_t r0, int64_t r1) { reset_spread_rows(r0, r1, old); };
       } else {
         spread_meshes(dom, list, nthreads);
       }

@@ -175,6 +175,14 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
   s.force_ = r.get_array<double>("force");
   if (!s.host_force_.empty() && int64_t(s.host_force_.size()) != 3 * n) bad("host force size");
   if (!s.force_.empty() && int64_t(s.force_.size()) != 3 * n) bad("force size");
+  // Before the meshes: a new interval ends any hold, and theirs is the saved one.
+  if (r.has("membrane.interval")) {
+    try {
+      s.set_membrane_interval(r.get_value<int64_t>("membrane.interval"));
+    } catch (const Error& e) {
+      bad(e.what());
+    }
+  }
   for (const int32_t id : r.get_array<int32_t>("mesh.ids")) {
     const std::string p = "mesh." + std::to_string(id) + ".";
     Mesh m;
@@ -190,7 +198,7 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     if (r.has(p + "held")) {
       m.held = r.get_array<double>(p + "held");
       if (!m.held.empty() && m.held.size() != nx3) bad(p + "held size");
-      m.held_valid = !m.held.empty() && r.get_value<int64_t>(p + "held_valid") == 1;
+      m.held_valid = !m.held.empty() && s.membrane_interval_ > 1 && r.get_value<int64_t>(p + "held_valid") == 1;
     }
     if (r.has(p + "order")) {
       m.order = r.get_array<int32_t>(p + "order", nx3 / 3);
@@ -235,17 +243,6 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
   s.last_body_ = {last_body[0], last_body[1], last_body[2]};
   s.step_ = r.get_value<int64_t>("step");
   if (s.step_ < 0) bad("step");
-  if (r.has("membrane.interval")) {
-    // set_membrane_interval clears the validity of the held forces: restore it after.
-    std::vector<std::pair<int32_t, bool>> valid;
-    for (const auto& [id, m] : s.meshes_) valid.emplace_back(id, m.held_valid);
-    try {
-      s.set_membrane_interval(r.get_value<int64_t>("membrane.interval"));
-    } catch (const Error& e) {
-      bad(e.what());
-    }
-    for (const auto& [id, v] : valid) s.meshes_.at(id).held_valid = v && s.membrane_interval_ > 1;
-  }
   return sim;
 }
 

@@ -63,11 +63,29 @@ void build(Sim& s, int scene) {
   }
 }
 
+// The force and velocity fields and every mesh's positions (in id order).
+State collect(const Sim& s) {
+  State st;
+  st.force = s.field(LBIB_FIELD_FORCE);
+  st.velocity = s.field(LBIB_FIELD_VELOCITY);
+  int64_t count = 0;
+  EXPECT_EQ(lbib_mesh_count(s, &count), LBIB_OK);
+  std::vector<int32_t> ids(static_cast<size_t>(count));
+  EXPECT_EQ(lbib_mesh_get_ids(s, ids.data(), count), LBIB_OK);
+  for (int32_t id : ids) {
+    int64_t nv = 0;
+    EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
+    std::vector<double> x(static_cast<size_t>(3 * nv));
+    EXPECT_EQ(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), LBIB_OK);
+    st.x.insert(st.x.end(), x.begin(), x.end());
+  }
+  return st;
+}
+
 State run(int threads, int scene, bool rebuild_every_step, int steps) {
   Sim s(24, 24, 32);
-  State st;
   build(s, scene);
-  if (::testing::Test::HasFatalFailure()) return st;
+  if (::testing::Test::HasFatalFailure()) return State{};
   EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads), LBIB_OK);
   const double body[3] = {2e-5, -1e-5, 0.5e-5};
   for (int k = 0; k < steps; ++k) {
@@ -83,21 +101,10 @@ State run(int threads, int scene, bool rebuild_every_step, int steps) {
   // Round-off of sums over the box (~1e-16 per term): a stale or missing spread
   // term would show at the size of a node force over the total, ~1e-3.
   EXPECT_LT(balance, 1e-12) << threads << " threads";
-  st.force = s.field(LBIB_FIELD_FORCE);
-  st.velocity = s.field(LBIB_FIELD_VELOCITY);
-  int32_t ids[8];
   int64_t count = 0;
   EXPECT_EQ(lbib_mesh_count(s, &count), LBIB_OK);
   EXPECT_EQ(count, 8);
-  EXPECT_EQ(lbib_mesh_get_ids(s, ids, 8), LBIB_OK);
-  for (int64_t k = 0; k < count; ++k) {
-    int64_t nv = 0;
-    EXPECT_EQ(lbib_mesh_get_size(s, ids[k], &nv, nullptr), LBIB_OK);
-    std::vector<double> x(static_cast<size_t>(3 * nv));
-    EXPECT_EQ(lbib_mesh_copy_positions(s, ids[k], x.data(), 3 * nv), LBIB_OK);
-    st.x.insert(st.x.end(), x.begin(), x.end());
-  }
-  return st;
+  return collect(s);
 }
 
 TEST(SuspensionCoupling, ThreadCountGivesBitIdenticalState) {
@@ -244,7 +251,6 @@ struct Clusters {
 
 State run_clusters(const Clusters& c, int threads, bool rebuild, bool reverse) {
   Sim s(c.nx, c.ny, c.nz);
-  State st;
   EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_STENCIL, c.stencil), LBIB_OK);
   const double body[3] = {1e-5, 2e-6, -3e-6};
   EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), LBIB_OK);
@@ -299,20 +305,7 @@ State run_clusters(const Clusters& c, int threads, bool rebuild, bool reverse) {
     }
     EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
   }
-  st.force = s.field(LBIB_FIELD_FORCE);
-  st.velocity = s.field(LBIB_FIELD_VELOCITY);
-  int64_t count = 0;
-  EXPECT_EQ(lbib_mesh_count(s, &count), LBIB_OK);
-  std::vector<int32_t> ids(static_cast<size_t>(count));
-  EXPECT_EQ(lbib_mesh_get_ids(s, ids.data(), count), LBIB_OK);
-  for (int32_t id : ids) {
-    int64_t nv = 0;
-    EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
-    std::vector<double> x(static_cast<size_t>(3 * nv));
-    EXPECT_EQ(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), LBIB_OK);
-    st.x.insert(st.x.end(), x.begin(), x.end());
-  }
-  return st;
+  return collect(s);
 }
 
 TEST(SuspensionCoupling, OverlappingClustersInThinSlabs) {
