@@ -15,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <type_traits>
 #include <vector>
@@ -804,7 +805,10 @@ TEST(Coupling, SpreadByPlaneRangesIsTheSerialSpreadBitwise) {
 }
 
 // Interpolation from a velocity array (the simulation's path) equals the callback
-// interpolation bit for bit, in any visiting order.
+// interpolation to round-off, and bit for bit in any visiting order. (Its vector
+// path sums a node's W³ terms by x column first: each sum of n = W³ terms is within
+// γ_n Σ|w u| of the exact one, γ_n = n ε / (1 − n ε), so the two differ by at most
+// twice that.)
 TEST(Coupling, InterpolateFromFieldEqualsCallback) {
   for (const Box& b : all_boxes()) {
     SCOPED_TRACE(b.label);
@@ -814,13 +818,29 @@ TEST(Coupling, InterpolateFromFieldEqualsCallback) {
       SCOPED_TRACE(name(S));
       const Nodes nd = supported_only<S>(b, random_nodes(b, 200, 58));
       const std::vector<double> want = interpolate_field<S>(b, nd, u);
+      constexpr int terms = Kernel<S>::width * Kernel<S>::width * Kernel<S>::width;
+      const double eps = std::numeric_limits<double>::epsilon() / 2, gamma = terms * eps / (1 - terms * eps);
       std::vector<int32_t> order(static_cast<size_t>(nd.count()));
       for (size_t i = 0; i < order.size(); ++i) order[i] = int32_t(order.size() - 1 - i);
+      std::vector<std::vector<double>> got;
       for (const int32_t* ord : {static_cast<const int32_t*>(nullptr), static_cast<const int32_t*>(order.data())}) {
         std::vector<double> U(nd.x.size(), -999.0);
         lbib::ibm::interpolate_field<S>(b.d, nd.x.data(), nd.count(), ord, u.data(), U.data());
-        EXPECT_EQ(U, want);
+        got.push_back(U);
       }
+      EXPECT_EQ(got[0], got[1]);  // the visiting order changes nothing
+      int off = 0;
+      for (int64_t i = 0; i < nd.count(); ++i) {
+        NodeStencil st;
+        ASSERT_TRUE(lbib::ibm::node_stencil<S>(b.d, &nd.x[static_cast<size_t>(3 * i)], st));
+        for (int a = 0; a < 3; ++a) {
+          double mag = 0.0;  // Σ |w u| of this component
+          for (int k = 0; k < st.count; ++k) mag += std::fabs(st.w[k] * u[static_cast<size_t>(3 * st.cell[k] + a)]);
+          const size_t j = static_cast<size_t>(3 * i + a);
+          off += std::fabs(got[0][j] - want[j]) > 2 * gamma * mag;
+        }
+      }
+      EXPECT_EQ(off, 0);
     });
   }
 }
