@@ -49,6 +49,40 @@ inline double mul_add(double a, double b, double c) {
 #endif
 }
 
+// sin(πt/2) and cos(πt/2) for t in [0, 1), for the cosine kernel's weights: t is
+// folded to u = min(t, 1 − t) in [0, 1/2] (1 − t is exact there), and both are
+// Taylor polynomials in u (sin odd to u¹⁷, cos even to u¹⁶; the first term left
+// out is below 1e-19 at u = 1/2), evaluated by Horner in u². Within a few ulps of
+// std::sin and std::cos (tests/unit/test_stencil.cpp), and several times cheaper
+// than the two library calls per axis, which were half the cost of φ4c spreading.
+namespace detail {
+// c[k] = (−1)^k (π/2)^k / k!, in long double and rounded once.
+struct HalfPiSeries {
+  double c[18];
+  constexpr HalfPiSeries() : c{} {
+    long double term = 1.0L;
+    const long double h = 1.57079632679489661923132169163975144L;
+    for (int k = 0; k < 18; ++k) {
+      c[k] = static_cast<double>((k / 2) % 2 == 0 ? term : -term);
+      term = term * h / static_cast<long double>(k + 1);
+    }
+  }
+};
+inline constexpr HalfPiSeries kHalfPi{};
+}  // namespace detail
+
+inline void sincos_half_pi(double t, double& s, double& c) {
+  const double* k = detail::kHalfPi.c;
+  const bool fold = t > 0.5;
+  const double u = fold ? 1.0 - t : t, v = u * u;
+  double ps = k[17], pc = k[16];
+  for (int j = 15; j >= 1; j -= 2) ps = mul_add(ps, v, k[j]);
+  for (int j = 14; j >= 0; j -= 2) pc = mul_add(pc, v, k[j]);
+  const double sn = ps * u;
+  s = fold ? pc : sn;
+  c = fold ? sn : pc;
+}
+
 // Compile-time description of a kernel: support width, first support index, and
 // weights(p, i0, w): w[k] = φ(p − (i0 + k)) for the W support points of p at once.
 // All W distances share one fractional offset t, and with it one root or one
@@ -104,7 +138,8 @@ struct Kernel<Stencil::Phi4c> {
   static long first(double p) { return static_cast<long>(std::floor(p)) - 1; }
   static void weights(double p, long i0, double* w) {
     const double t = p - static_cast<double>(i0 + 1);  // in [0, 1)
-    const double c = std::cos(M_PI * t / 2.0), s = std::sin(M_PI * t / 2.0);
+    double s, c;
+    sincos_half_pi(t, s, c);
     w[0] = 0.25 * (1.0 - s);
     w[1] = 0.25 * (1.0 + c);
     w[2] = 0.25 * (1.0 + s);

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -196,6 +197,35 @@ void weights_match_phi() {
   }
   // A few ulps of O(1) values (the positions far from 0 cost their own ulps in p − i).
   EXPECT_LT(worst, 2e-13) << static_cast<int>(S);
+}
+
+// The cosine kernel's sine and cosine (polynomials in t, folded at t = 1/2) against
+// long-double library values: within 2 ulps of 1 over [0, 1) (a polynomial one
+// term shorter is off by ~1e-13), exact at t = 0, continuous across the fold at
+// t = 1/2 and right at the end of the interval.
+TEST(Stencil, HalfPiSineCosineWithinTwoUlps) {
+  const long double h = 1.57079632679489661923132169163975144L;
+  double worst = 0.0;
+  for (int k = 0; k < 200000; ++k) {
+    const double t = k / 200000.0 + (k % 7) * 1e-9;
+    double s = 0.0, c = 0.0;
+    lbib::ibm::sincos_half_pi(t, s, c);
+    worst = std::max(worst, static_cast<double>(std::fabs(s - std::sin(h * t))));
+    worst = std::max(worst, static_cast<double>(std::fabs(c - std::cos(h * t))));
+  }
+  EXPECT_LE(worst, 2 * std::numeric_limits<double>::epsilon());
+  double s = 1.0, c = 0.0;
+  lbib::ibm::sincos_half_pi(0.0, s, c);
+  EXPECT_EQ(s, 0.0);
+  EXPECT_EQ(c, 1.0);
+  double sa, ca, sb, cb;
+  lbib::ibm::sincos_half_pi(0.5, sa, ca);
+  lbib::ibm::sincos_half_pi(std::nextafter(0.5, 1.0), sb, cb);
+  EXPECT_NEAR(sa, ca, 2 * std::numeric_limits<double>::epsilon());
+  EXPECT_NEAR(sa, sb, 4 * std::numeric_limits<double>::epsilon());
+  lbib::ibm::sincos_half_pi(std::nextafter(1.0, 0.0), s, c);
+  EXPECT_NEAR(s, 1.0, std::numeric_limits<double>::epsilon());
+  EXPECT_LT(c, 1e-15);
 }
 
 TEST(Stencil, WeightsAtOnceMatchPhi) {
