@@ -56,6 +56,50 @@ inline __attribute__((always_inline)) bool cell_out_of_bounds(const Real* f) {
 template <int I, class T>
 using Each = T;
 
+// ρ − 1 and j = Σ c f of one cell's 19 shifted populations f (in double), in the
+// one order that moments() and the row passes share: pairwise sums, so that the
+// longest chain of dependent additions is 5 deep instead of 19 (the vectorised row
+// pass waited on those chains), and no zero terms (c = ±1 or 0: j_a is the sum
+// over the 5 links with c_a = +1 minus that over the 5 with c_a = −1).
+template <int... Q>
+struct Links {
+  static constexpr int idx[sizeof...(Q)] = {Q...};
+  static constexpr int n = sizeof...(Q);
+};
+// Σ f[L::idx[k]], k in [lo, hi), as a balanced tree.
+template <class L, int Lo, int Hi>
+inline __attribute__((always_inline)) double tree_sum(const double* f) {
+  if constexpr (Hi - Lo == 1) {
+    return f[L::idx[Lo]];
+  } else {
+    constexpr int mid = (Lo + Hi) / 2;
+    return tree_sum<L, Lo, mid>(f) + tree_sum<L, mid, Hi>(f);
+  }
+}
+using AllLinks = Links<0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18>;
+using XPlus = Links<1, 7, 9, 11, 13>;
+using XMinus = Links<2, 8, 10, 12, 14>;
+using YPlus = Links<3, 7, 10, 15, 17>;
+using YMinus = Links<4, 8, 9, 16, 18>;
+using ZPlus = Links<5, 11, 14, 15, 18>;
+using ZMinus = Links<6, 12, 13, 16, 17>;
+template <class L, int C, const int (&c)[19]>
+constexpr bool links_are() {
+  for (int k = 0; k < L::n; ++k)
+    if (c[L::idx[k]] != C) return false;
+  return true;
+}
+static_assert(links_are<XPlus, 1, cx>() && links_are<XMinus, -1, cx>() && links_are<YPlus, 1, cy>() &&
+                  links_are<YMinus, -1, cy>() && links_are<ZPlus, 1, cz>() && links_are<ZMinus, -1, cz>(),
+              "d3q19 link lists");
+inline __attribute__((always_inline)) void moment_sums(const double* f, double& m, double& j0, double& j1,
+                                                       double& j2) {
+  m = tree_sum<AllLinks, 0, AllLinks::n>(f);
+  j0 = tree_sum<XPlus, 0, 5>(f) - tree_sum<XMinus, 0, 5>(f);
+  j1 = tree_sum<YPlus, 0, 5>(f) - tree_sum<YMinus, 0, 5>(f);
+  j2 = tree_sum<ZPlus, 0, 5>(f) - tree_sum<ZMinus, 0, 5>(f);
+}
+
 // Collision and streaming of the cells [x0, x1) of one row. pp_q + x is where
 // population q of cell x is read; its post-collision value q goes to pp_{opp q} + x
 // (the AA pattern's slot swap, see fluid.hpp): both parities run this loop, only
@@ -321,14 +365,10 @@ void Fluid<Real>::moments(int64_t cell, const double F[3], double& rho, double u
   }
   const int64_t g = cell_to_ghost(cell);
   // Moments in double whatever the storage, so that output does not add round-off.
-  double m = 0, j[3] = {0, 0, 0};
-  for (int q = 0; q < Q; ++q) {
-    const double v = f_[static_cast<size_t>(slot(g, q))];
-    m += v;
-    j[0] += cx[q] * v;
-    j[1] += cy[q] * v;
-    j[2] += cz[q] * v;
-  }
+  double fv[Q];
+  for (int q = 0; q < Q; ++q) fv[q] = f_[static_cast<size_t>(slot(g, q))];
+  double m, j[3];
+  moment_sums(fv, m, j[0], j[1], j[2]);
   rho = 1.0 + m;
   for (int a = 0; a < 3; ++a) u[a] = (j[a] + 0.5 * F[a]) / rho;
 }
@@ -348,11 +388,9 @@ void row_moments_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, 
   const double g0 = f0[0], g1 = f0[1], g2 = f0[2];
 #define LBIB_MOMENTS_CELL(x)                                                                 \
   {                                                                                          \
-    double m = 0, j0 = 0, j1 = 0, j2 = 0;                                                    \
-    ((m += double(pp[x])), ...);                                                             \
-    ((j0 += cx[I] * double(pp[x])), ...);                                                    \
-    ((j1 += cy[I] * double(pp[x])), ...);                                                    \
-    ((j2 += cz[I] * double(pp[x])), ...);                                                    \
+    const double fv[Q] = {double(pp[x])...};                                                 \
+    double m, j0, j1, j2;                                                                    \
+    moment_sums(fv, m, j0, j1, j2);                                                          \
     const double rho = 1.0 + m;                                                              \
     double F0 = g0, F1 = g1, F2 = g2;                                                        \
     if constexpr (HasF) {                                                                    \
@@ -412,13 +450,40 @@ void Fluid<Real>::new_row_moments(int64_t y, int64_t z, const double* F, const d
 template <class Real>
 void Fluid<Real>::row_moments_at(int parity, int64_t y, int64_t z, const double* F, const double f0[3], double* rho,
                                  double* u, int64_t x_lo, int64_t x_hi) const {
+  const int64_t span[2] = {x_lo, x_hi < 0 ? grid_.nx : x_hi};
+  row_moments_spans(parity, y, z, F, f0, rho, u, span, 1);
+}
+
+template <class Real>
+void Fluid<Real>::new_row_moments_blocks(int64_t y, int64_t z, const double* F, const double f0[3], double* u,
+                                         uint64_t blocks, int shift) const {
+  // Runs of set bits as spans of cells (at most 32 runs in 64 bits).
+  int64_t span[64];
+  int n = 0;
+  while (blocks) {
+    const int b0 = __builtin_ctzll(blocks);
+    const uint64_t from = blocks >> b0;
+    const int len = ~from ? __builtin_ctzll(~from) : 64 - b0;
+    span[2 * n] = int64_t(b0) << shift;
+    span[2 * n + 1] = std::min(grid_.nx, int64_t(b0 + len) << shift);
+    ++n;
+    blocks = b0 + len >= 64 ? 0 : blocks & ~(((uint64_t(1) << len) - 1) << b0);
+  }
+  if (n > 0) row_moments_spans(parity_ ^ 1, y, z, F, f0, nullptr, u, span, n);
+}
+
+template <class Real>
+void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const double* F, const double f0[3],
+                                    double* rho, double* u, const int64_t* spans, int nspans) const {
   const auto& gr = grid_;
   const int64_t G = gr.ghost_cells(), nx = gr.nx;
   auto wrap = [](int64_t v, int64_t len, bool periodic) {
     return !periodic ? v : (v < 0 ? v + len : (v >= len ? v - len : v));
   };
   // Population q of cell x of the row is at p[q][x] (at parity 1 unwrapped along x:
-  // the periodic end cells are done apart; walls live in the ghost layer).
+  // the periodic end cells are done apart; walls live in the ghost layer). Set up
+  // once per row: with the IBM's marked blocks a row has several spans, and the 19
+  // wrapped row offsets cost more than a short span's moments.
   const Real* p[Q];
   for (int q = 0; q < Q; ++q)
     p[q] = parity == 0 ? f_.data() + q * G + gr.gcell(0, y, z)
@@ -427,29 +492,31 @@ void Fluid<Real>::row_moments_at(int parity, int64_t y, int64_t z, const double*
                               cx[q];
   const bool ends = parity == 1 && periodic_[0];
   const int64_t r = y + gr.ny * z;
-  for (int64_t k = run_begin_[size_t(r)]; k < run_begin_[size_t(r + 1)]; ++k) {
-    int64_t x0 = std::max<int64_t>(runs_[size_t(k)].x0, x_lo), x1 = runs_[size_t(k)].x1;
-    if (x_hi >= 0) x1 = std::min(x1, x_hi);
-    if (x1 <= x0) continue;
-    // A periodic end cell at parity 1: the row pointers with the wrapped offset for
-    // the links that leave the row (no slot arithmetic per population).
-    auto end_cell = [&](int64_t x) {
-      const Real* pe[Q];
-      for (int q = 0; q < Q; ++q) {
-        const int64_t from = x - cx[q];
-        pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
+  // A periodic end cell at parity 1: the row pointers with the wrapped offset for
+  // the links that leave the row (no slot arithmetic per population).
+  auto end_cell = [&](int64_t x) {
+    const Real* pe[Q];
+    for (int q = 0; q < Q; ++q) {
+      const int64_t from = x - cx[q];
+      pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
+    }
+    row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, x, x + 1, F, f0, rho, u);
+  };
+  for (int sp = 0; sp < nspans; ++sp) {
+    const int64_t x_lo = spans[2 * sp], x_hi = spans[2 * sp + 1];
+    for (int64_t k = run_begin_[size_t(r)]; k < run_begin_[size_t(r + 1)]; ++k) {
+      int64_t x0 = std::max<int64_t>(runs_[size_t(k)].x0, x_lo), x1 = std::min<int64_t>(runs_[size_t(k)].x1, x_hi);
+      if (x1 <= x0) continue;
+      if (ends && x0 == 0) {
+        end_cell(0);
+        ++x0;
       }
-      row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, x, x + 1, F, f0, rho, u);
-    };
-    if (ends && x0 == 0) {
-      end_cell(0);
-      ++x0;
+      if (ends && x1 == nx && x1 > x0) {
+        end_cell(nx - 1);
+        --x1;
+      }
+      if (x1 > x0) row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, F, f0, rho, u);
     }
-    if (ends && x1 == nx && x1 > x0) {
-      end_cell(nx - 1);
-      --x1;
-    }
-    if (x1 > x0) row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, F, f0, rho, u);
   }
 }
 

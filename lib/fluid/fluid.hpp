@@ -155,6 +155,11 @@ class Fluid {
   // row_moments() of the state a step in progress is writing, for a PlaneHook.
   void new_row_moments(int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
                        int64_t x_lo = 0, int64_t x_hi = -1) const;
+  // new_row_moments() of u only, on the cells of the blocks set in `blocks` (bit b:
+  // cells [b·2^shift, (b+1)·2^shift) of the row, clipped to nx): the same values,
+  // with the row's slot addressing set up once for all of them.
+  void new_row_moments_blocks(int64_t y, int64_t z, const double* F, const double f0[3], double* u, uint64_t blocks,
+                              int shift) const;
   // The same for the whole lattice (rho: 1 per cell, u: 3 per cell, each may be
   // nullptr; F: 3 per cell or nullptr); solid cells get ρ = 0 and u = 0.
   void macroscopic(const double* F, const double f0[3], double* rho, double* u, int threads) const;
@@ -187,6 +192,9 @@ class Fluid {
                  int64_t& bad);
   void row_moments_at(int parity, int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
                       int64_t x_lo, int64_t x_hi) const;
+  // spans: nspans pairs [lo, hi) of cells of the row.
+  void row_moments_spans(int parity, int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
+                         const int64_t* spans, int nspans) const;
   int64_t scan_densities(int threads) const;
   int64_t first_bad_cell() const;
   int64_t cell_to_ghost(int64_t cell) const {

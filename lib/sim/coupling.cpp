@@ -305,9 +305,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
     for (int64_t y = 0; y < ny; ++y) {
       const int64_t row = y + ny * z;
       if (mk.row[row] != mk.stamp) continue;
-      for_each_block(mk.bits[row], mk.shift, nx, [&](int64_t x0, int64_t x1) {
-        fl.new_row_moments(y, z, F + 3 * row * nx, body, nullptr, u + 3 * row * nx, x0, x1);
-      });
+      fl.new_row_moments_blocks(y, z, F + 3 * row * nx, body, u + 3 * row * nx, mk.bits[row], mk.shift);
     }
     for (int32_t j = last_at[size_t(z)]; j < last_at[size_t(z + 1)]; ++j) {
       const int32_t k = by_last[size_t(j)];
