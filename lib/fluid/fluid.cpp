@@ -6,6 +6,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "bit_runs.hpp"
 #include "fluid/collide.hpp"
 #include "fluid/d3q19.hpp"
 #include "fluid/memory.hpp"
@@ -460,15 +461,11 @@ void Fluid<Real>::new_row_moments_blocks(int64_t y, int64_t z, const double* F, 
   // Runs of set bits as spans of cells (at most 32 runs in 64 bits).
   int64_t span[64];
   int n = 0;
-  while (blocks) {
-    const int b0 = __builtin_ctzll(blocks);
-    const uint64_t from = blocks >> b0;
-    const int len = ~from ? __builtin_ctzll(~from) : 64 - b0;
+  for_each_bit_run(blocks, [&](int b0, int len) {
     span[2 * n] = int64_t(b0) << shift;
     span[2 * n + 1] = std::min(grid_.nx, int64_t(b0 + len) << shift);
     ++n;
-    blocks = b0 + len >= 64 ? 0 : blocks & ~(((uint64_t(1) << len) - 1) << b0);
-  }
+  });
   if (n > 0) row_moments_spans(parity_ ^ 1, y, z, F, f0, nullptr, u, span, n);
 }
 

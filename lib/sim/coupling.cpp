@@ -27,6 +27,7 @@
 #include <functional>
 #include <type_traits>
 
+#include "bit_runs.hpp"
 #include "fluid/memory.hpp"
 #include "fluid/parallel.hpp"
 #include "sim/simulation.hpp"
@@ -39,13 +40,7 @@ namespace {
 // [b << shift, (b + 1) << shift), clipped to nx).
 template <class Fn>
 void for_each_block(uint64_t bits, int shift, int64_t nx, Fn&& fn) {
-  while (bits) {
-    const int b0 = __builtin_ctzll(bits);
-    const uint64_t from = bits >> b0;
-    const int len = ~from ? __builtin_ctzll(~from) : 64 - b0;
-    fn(int64_t(b0) << shift, std::min(nx, int64_t(b0 + len) << shift));
-    bits = b0 + len >= 64 ? 0 : bits & ~((((uint64_t(1) << len) - 1)) << b0);
-  }
+  for_each_bit_run(bits, [&](int b0, int len) { fn(int64_t(b0) << shift, std::min(nx, int64_t(b0 + len) << shift)); });
 }
 
 }  // namespace
