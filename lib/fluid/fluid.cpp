@@ -84,21 +84,33 @@ using YPlus = Links<3, 7, 10, 15, 17>;
 using YMinus = Links<4, 8, 9, 16, 18>;
 using ZPlus = Links<5, 11, 14, 15, 18>;
 using ZMinus = Links<6, 12, 13, 16, 17>;
-template <class L, int C, const int (&c)[19]>
+// L lists exactly the links q with c[q] == C, each once, in increasing order.
+template <class L, int C, const int (&c)[Q]>
 constexpr bool links_are() {
-  for (int k = 0; k < L::n; ++k)
-    if (c[L::idx[k]] != C) return false;
-  return true;
+  int k = 0;
+  for (int q = 0; q < Q; ++q)
+    if (c[q] == C && (k >= L::n || L::idx[k++] != q)) return false;
+  return k == L::n;
 }
-static_assert(links_are<XPlus, 1, cx>() && links_are<XMinus, -1, cx>() && links_are<YPlus, 1, cy>() &&
-                  links_are<YMinus, -1, cy>() && links_are<ZPlus, 1, cz>() && links_are<ZMinus, -1, cz>(),
+constexpr bool all_links() {
+  for (int q = 0; q < Q; ++q)
+    if (AllLinks::idx[q] != q) return false;
+  return AllLinks::n == Q;
+}
+static_assert(all_links() && links_are<XPlus, 1, cx>() && links_are<XMinus, -1, cx>() &&
+                  links_are<YPlus, 1, cy>() && links_are<YMinus, -1, cy>() && links_are<ZPlus, 1, cz>() &&
+                  links_are<ZMinus, -1, cz>(),
               "d3q19 link lists");
+template <class L>
+inline __attribute__((always_inline)) double sum_of(const double* f) {
+  return tree_sum<L, 0, L::n>(f);
+}
 inline __attribute__((always_inline)) void moment_sums(const double* f, double& m, double& j0, double& j1,
                                                        double& j2) {
-  m = tree_sum<AllLinks, 0, AllLinks::n>(f);
-  j0 = tree_sum<XPlus, 0, 5>(f) - tree_sum<XMinus, 0, 5>(f);
-  j1 = tree_sum<YPlus, 0, 5>(f) - tree_sum<YMinus, 0, 5>(f);
-  j2 = tree_sum<ZPlus, 0, 5>(f) - tree_sum<ZMinus, 0, 5>(f);
+  m = sum_of<AllLinks>(f);
+  j0 = sum_of<XPlus>(f) - sum_of<XMinus>(f);
+  j1 = sum_of<YPlus>(f) - sum_of<YMinus>(f);
+  j2 = sum_of<ZPlus>(f) - sum_of<ZMinus>(f);
 }
 
 // Collision and streaming of the cells [x0, x1) of one row. pp_q + x is where
@@ -378,7 +390,7 @@ namespace {
 
 // Density and velocity u = (Σ f c + F/2)/ρ of the cells [x0, x1) of a row, population
 // q of cell x at pp_q[x]; F (AoS, the row's force field) or, if null, f0 for every
-// cell. In double, summed q = 0..18 like moments() (so the values are the same),
+// cell. In double, summed by moment_sums() like moments() (so the values are the same),
 // vectorised along x (the 19 pointers as parameters, as in run_cells_impl).
 // (HasF, WantRho, WantU are template parameters: a load under a run-time condition is
 // not if-converted, "no vectype for stmt", and the loop stays scalar.)

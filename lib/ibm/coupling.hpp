@@ -14,7 +14,9 @@
 
 #include "ibm/stencil.hpp"
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+// (The support-row paths below need AVX-512F for the 8-lane rows and FMA for the
+// fused multiply-adds of the 4- and 2-lane ones: -mavx512f alone does not imply FMA.)
+#if defined(__AVX512F__) && defined(__FMA__)
 #include <immintrin.h>
 #endif
 
@@ -212,7 +214,7 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
     if (separable_stencil<S>(d, p, s)) {
       uint64_t xbits = 0;
       for (int kx = 0; kx < W; ++kx) xbits |= mk.bit(s.i[0][kx]);
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX512F__) && defined(__FMA__)
       if (s.i[0][W - 1] == s.i[0][0] + W - 1) {
         // The W cells of a support row are 3W consecutive values of the field: 4 + 2
         // (φ2), 8 + 1 (φ3) or 8 + 4 (φ4) lanes of fused multiply-adds instead of 3W
@@ -239,9 +241,10 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
           const __m512d f8 = _mm512_set_pd(f[1], f[0], f[2], f[1], f[0], f[2], f[1], f[0]);
           const __m512d wx8 = _mm512_set_pd(s.w[0][2], s.w[0][2], s.w[0][1], s.w[0][1], s.w[0][1], s.w[0][0],
                                             s.w[0][0], s.w[0][0]);
-          // lanes 8 .. 3W − 1: (f2 of cell 2, and for φ4 cell 3)
+          // φ4's lanes 8 .. 11: f2 of cell 2, then cell 3 (φ3 has lane 8 alone, scalar)
           const __m256d f4 = _mm256_set_pd(f[2], f[1], f[0], f[2]);
           const __m256d wx4 = _mm256_set_pd(s.w[0][W - 1], s.w[0][W - 1], s.w[0][W - 1], s.w[0][2]);
+          (void)f4, (void)wx4;  // (unused for φ3)
           for (int kz = 0; kz < W; ++kz) {
             if (!mine(s.i[2][kz])) continue;
             for (int ky = 0; ky < W; ++ky) {
@@ -314,7 +317,7 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
     const double* p = x + 3 * i;
     double acc[3] = {0.0, 0.0, 0.0};
     if (separable_stencil<S>(d, p, s)) {
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX512F__) && defined(__FMA__)
       if (s.i[0][W - 1] == s.i[0][0] + W - 1) {
         // A support row's W cells are 3W consecutive values of u: lane-wise fused
         // multiply-adds over the rows (as in spread_planes), then the W partial sums
@@ -343,6 +346,7 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
           const __m512d wx8 = _mm512_set_pd(s.w[0][2], s.w[0][2], s.w[0][1], s.w[0][1], s.w[0][1], s.w[0][0],
                                             s.w[0][0], s.w[0][0]);
           const __m256d wx4 = _mm256_set_pd(s.w[0][W - 1], s.w[0][W - 1], s.w[0][W - 1], s.w[0][2]);
+          (void)wx4;  // (unused for φ3)
           __m512d a8 = _mm512_setzero_pd();
           __m256d a4 = _mm256_setzero_pd();
           double a1 = 0.0;

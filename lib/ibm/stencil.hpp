@@ -51,12 +51,12 @@ inline double mul_add(double a, double b, double c) {
 
 // sin(πt/2) and cos(πt/2) for t in [0, 1), for the cosine kernel's weights: t is
 // folded to u = min(t, 1 − t) in [0, 1/2] (1 − t is exact there), and both are
-// Taylor polynomials in u (sin odd to u¹⁷, cos even to u¹⁶; the first term left
-// out is below 1e-19 at u = 1/2), evaluated by Horner in u². Within a few ulps of
+// Taylor polynomials in u (sin odd to u¹⁷, cos even to u¹⁶; the first terms left
+// out are below 1e-19 and 3e-18 at u = 1/2), evaluated by Horner in u². Within a few ulps of
 // std::sin and std::cos (tests/unit/test_stencil.cpp), and several times cheaper
 // than the two library calls per axis, which were half the cost of φ4c spreading.
 namespace detail {
-// c[k] = (−1)^k (π/2)^k / k!, in long double and rounded once.
+// c[k] = (−1)^⌊k/2⌋ (π/2)^k / k!, in long double and rounded once.
 struct HalfPiSeries {
   double c[18];
   constexpr HalfPiSeries() : c{} {

@@ -829,6 +829,9 @@ TEST(Coupling, InterpolateFromFieldEqualsCallback) {
         got.push_back(U);
       }
       EXPECT_EQ(got[0], got[1]);  // the visiting order changes nothing
+#if !(defined(__AVX512F__) && defined(__FMA__))
+      EXPECT_EQ(got[0], want);  // without the vector path: the reference's loop and order
+#endif
       int off = 0;
       for (int64_t i = 0; i < nd.count(); ++i) {
         NodeStencil st;

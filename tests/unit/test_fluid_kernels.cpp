@@ -8,6 +8,7 @@
 // (both AA parities), one and two threads.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -364,18 +365,27 @@ namespace {
 
 // A step with a PlaneHook is the step without one (bitwise), calls the hook once per
 // plane, on slabs that tile the z axis, the planes inside a slab in increasing
-// order; and what new_row_moments() reads in the hook is row_moments() of the state
-// after the step, for any number of threads (also more threads than planes).
+// order; and what new_row_moments() (and new_row_moments_blocks() on its blocks)
+// reads in the hook is row_moments() of the state after the step, for any number of
+// threads (also more threads than planes).
 struct RecordingHook final : PlaneHook {
   const Fluid<double>* fl = nullptr;
   const double* F = nullptr;
   const double* body = nullptr;
   std::vector<std::atomic<int>> calls;
   std::vector<int64_t> slab0, slab1, prev;  // per plane: the slab, and the plane called before on that slab
-  std::vector<double> u;
+  std::vector<double> u, ublocks;  // new_row_moments() of every row; new_row_moments_blocks() of blocks(row)
   explicit RecordingHook(const Grid& g)
       : calls(size_t(g.nz)), slab0(size_t(g.nz), -1), slab1(size_t(g.nz), -1), prev(size_t(g.nz), -2),
-        u(size_t(3 * g.cells()), -9.0) {}
+        u(size_t(3 * g.cells()), -9.0), ublocks(size_t(3 * g.cells()), -9.0) {}
+  // Blocks of 8 cells asked of new_row_moments_blocks: the first and the last block
+  // of the row (its periodic end cells), and one or two runs in between by row.
+  static uint64_t blocks(const Grid& g, int64_t row) {
+    const int last = std::min(63, int((g.nx - 1) >> 3));  // (a mask holds 64 blocks)
+    uint64_t b = 1u | (uint64_t(1) << last);
+    if (row % 3 != 0) b |= uint64_t(0x6) << (row % 4);
+    return b & ((last >= 63 ? ~uint64_t(0) : (uint64_t(1) << (last + 1)) - 1));
+  }
   std::vector<int64_t> last_inside = std::vector<int64_t>(64, -1);  // per slab start
   // Event order: a counter stamped on every call.
   std::atomic<int> seq{0};
@@ -416,6 +426,8 @@ struct RecordingHook final : PlaneHook {
     for (int64_t y = 0; y < g.ny; ++y) {
       const int64_t row = y + g.ny * z;
       fl->new_row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, body, nullptr, &u[size_t(3 * g.nx * row)]);
+      fl->new_row_moments_blocks(y, z, F ? F + 3 * g.nx * row : nullptr, body, &ublocks[size_t(3 * g.nx * row)],
+                                 blocks(g, row), 3);
     }
   }
 };
@@ -480,6 +492,14 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
             std::fill(after.begin(), after.end(), -9.0);
             p.opt.row_moments(y, z, F ? F + 3 * g.nx * row : nullptr, p.body, nullptr, after.data());
             for (int64_t i = 0; i < 3 * g.nx; ++i) mismatches += h.u[size_t(3 * g.nx * row + i)] != after[size_t(i)];
+            // new_row_moments_blocks: the same values on the cells of its blocks
+            // (end cells included), nothing elsewhere.
+            const uint64_t b = RecordingHook::blocks(g, row);
+            for (int64_t x = 0; x < g.nx; ++x)
+              for (int a = 0; a < 3; ++a) {
+                const double got = h.ublocks[size_t(3 * (g.nx * row + x) + a)];
+                mismatches += ((b >> (x >> 3)) & 1) ? got != after[size_t(3 * x + a)] : got != -9.0;
+              }
           }
         EXPECT_EQ(mismatches, 0) << s.name << ", threads " << threads << ", step " << k;
       }

@@ -200,9 +200,10 @@ void weights_match_phi() {
 }
 
 // The cosine kernel's sine and cosine (polynomials in t, folded at t = 1/2) against
-// long-double library values: within 2 ulps of 1 over [0, 1) (a polynomial one
-// term shorter is off by ~1e-13), exact at t = 0, continuous across the fold at
-// t = 1/2 and right at the end of the interval.
+// long-double library values: within 2 ε absolute (2 ulps of 1) over [0, 1) — a
+// cosine one term shorter is off by ~1e-15 and fails (a shorter sine, 5e-17, would
+// hide in the rounding) — exact at t = 0, continuous across the fold at t = 1/2
+// and right at the end of the interval.
 TEST(Stencil, HalfPiSineCosineWithinTwoUlps) {
   const long double h = 1.57079632679489661923132169163975144L;
   double worst = 0.0;
