@@ -7,10 +7,15 @@
 // boundary kind, solids, force fields, both precisions, odd and even step counts
 // (both AA parities), one and two threads.
 #include <gtest/gtest.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <string>
@@ -19,6 +24,7 @@
 
 #include "fluid/d3q19.hpp"
 #include "fluid/fluid.hpp"
+#include "fluid/memory.hpp"
 #include "fluid/reference.hpp"
 
 namespace {
@@ -508,3 +514,48 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
 }
 
 }  // namespace
+
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+namespace {
+
+// advise_huge_pages releases the pages of the 2 MiB-aligned part of its range
+// before advising it (memory a host's allocator recycles keeps its small pages
+// otherwise, docs/performance.md): those pages are no longer resident afterwards
+// and read as zero, while the pages around that part keep what they held. Checked
+// with mincore(), whatever the machine's huge-page mode.
+TEST(FluidMemory, AdviceReleasesTheAlignedPartFirst) {
+  const size_t huge = size_t(2) << 20, page = size_t(sysconf(_SC_PAGESIZE));
+  const size_t len = 4 * huge;
+  void* map = mmap(nullptr, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(map, MAP_FAILED);
+  char* base = static_cast<char*>(map);
+  std::memset(base, 7, len);  // every page resident and written
+  // A block starting just past a 2 MiB boundary: its aligned part is the whole
+  // 2 MiB pages inside it.
+  char* lo = reinterpret_cast<char*>((reinterpret_cast<uintptr_t>(base) + huge - 1) & ~(uintptr_t(huge) - 1));
+  char* p = lo + 3 * page;  // not aligned: the aligned part begins at lo + huge
+  const size_t bytes = 2 * huge;
+  lbib::fluid::advise_huge_pages(p, bytes);
+  char* a0 = lo + huge;                     // first 2 MiB boundary inside [p, p + bytes)
+  char* a1 = lo + 2 * huge;                 // last boundary at or below p + bytes
+  std::vector<unsigned char> in((len + page - 1) / page);
+  ASSERT_EQ(mincore(base, len, in.data()), 0);
+  int resident_inside = 0, released_outside = 0;
+  for (size_t k = 0; k < in.size(); ++k) {
+    const char* q = base + k * page;
+    const bool inside = q >= a0 && q < a1;
+    if (inside) resident_inside += in[k] & 1;
+    else released_outside += !(in[k] & 1);
+  }
+  EXPECT_EQ(resident_inside, 0);
+  EXPECT_EQ(released_outside, 0);
+  EXPECT_EQ(a0[0], 0);       // released: a fresh zero page
+  EXPECT_EQ(a1[-1], 0);
+  EXPECT_EQ(a0[-1], 7);      // the part before the aligned range keeps its bytes
+  EXPECT_EQ(p[0], 7);
+  EXPECT_EQ(a1[0], 7);       // and the part after it
+  munmap(map, len);
+}
+
+}  // namespace
+#endif
