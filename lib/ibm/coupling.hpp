@@ -246,10 +246,6 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
           const __m512d f8 = _mm512_set_pd(f[1], f[0], f[2], f[1], f[0], f[2], f[1], f[0]);
           const __m512d wx8 = _mm512_set_pd(s.w[0][2], s.w[0][2], s.w[0][1], s.w[0][1], s.w[0][1], s.w[0][0],
                                             s.w[0][0], s.w[0][0]);
-          // φ4's lanes 8 .. 11: f2 of cell 2, then cell 3 (φ3 has lane 8 alone, scalar)
-          const __m256d f4 = _mm256_set_pd(f[2], f[1], f[0], f[2]);
-          const __m256d wx4 = _mm256_set_pd(s.w[0][W - 1], s.w[0][W - 1], s.w[0][W - 1], s.w[0][2]);
-          (void)f4, (void)wx4;  // (unused for φ3)
           for (int kz = 0; kz < W; ++kz) {
             if (!mine(s.i[2][kz])) continue;
             for (int ky = 0; ky < W; ++ky) {
@@ -261,6 +257,9 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
               if constexpr (W == 3) {
                 dst[8] = mul_add(s.w[0][2] * s.w[1][ky] * s.w[2][kz], f[2], dst[8]);
               } else {
+                // lanes 8 .. 11: f2 of cell 2, then cell 3 (loop invariants, hoisted)
+                const __m256d f4 = _mm256_set_pd(f[2], f[1], f[0], f[2]);
+                const __m256d wx4 = _mm256_set_pd(s.w[0][3], s.w[0][3], s.w[0][3], s.w[0][2]);
                 const __m256d w4 =
                     _mm256_mul_pd(_mm256_mul_pd(wx4, _mm256_set1_pd(s.w[1][ky])), _mm256_set1_pd(s.w[2][kz]));
                 _mm256_storeu_pd(dst + 8, _mm256_fmadd_pd(w4, f4, _mm256_loadu_pd(dst + 8)));
@@ -350,8 +349,6 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
         } else {
           const __m512d wx8 = _mm512_set_pd(s.w[0][2], s.w[0][2], s.w[0][1], s.w[0][1], s.w[0][1], s.w[0][0],
                                             s.w[0][0], s.w[0][0]);
-          const __m256d wx4 = _mm256_set_pd(s.w[0][W - 1], s.w[0][W - 1], s.w[0][W - 1], s.w[0][2]);
-          (void)wx4;  // (unused for φ3)
           __m512d a8 = _mm512_setzero_pd();
           __m256d a4 = _mm256_setzero_pd();
           double a1 = 0.0;
@@ -364,6 +361,7 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
               if constexpr (W == 3) {
                 a1 = mul_add(s.w[0][2] * s.w[1][ky] * s.w[2][kz], v[8], a1);
               } else {
+                const __m256d wx4 = _mm256_set_pd(s.w[0][3], s.w[0][3], s.w[0][3], s.w[0][2]);  // (hoisted)
                 const __m256d w4 =
                     _mm256_mul_pd(_mm256_mul_pd(wx4, _mm256_set1_pd(s.w[1][ky])), _mm256_set1_pd(s.w[2][kz]));
                 a4 = _mm256_fmadd_pd(w4, _mm256_loadu_pd(v + 8), a4);

@@ -23,6 +23,28 @@ inline double cpu_now() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
+// The process's anonymous memory and how much of it is on transparent huge pages,
+// in MB (/proc/self/smaps_rollup; -1 where that is not available). The lattice
+// buffers are advised to use huge pages (fluid/memory.hpp); on small pages the
+// fluid part of a step took 1.3–1.7× as long, so a figure taken without them
+// should show itself.
+struct HugePages {
+  double huge_mb = -1, anon_mb = -1;
+};
+inline HugePages huge_pages() {
+  HugePages h;
+  FILE* f = std::fopen("/proc/self/smaps_rollup", "r");
+  if (!f) return h;
+  char line[256];
+  while (std::fgets(line, sizeof line, f)) {
+    long kb = 0;
+    if (std::sscanf(line, "AnonHugePages: %ld kB", &kb) == 1) h.huge_mb = double(kb) / 1024.0;
+    if (std::sscanf(line, "Anonymous: %ld kB", &kb) == 1) h.anon_mb = double(kb) / 1024.0;
+  }
+  std::fclose(f);
+  return h;
+}
+
 inline double load_average() {
   double l = -1.0;
   if (FILE* f = std::fopen("/proc/loadavg", "r")) {

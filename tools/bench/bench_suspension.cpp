@@ -58,9 +58,10 @@ struct Parts {
   double step = 0, forces = 0, spread = 0, fluid = 0, interp = 0, guards = 0;  // seconds per step
   int64_t cells = 0, nodes = 0, lattice = 0;
   double fraction = 0;
-  // the process's anonymous memory and its huge pages while stepping, and the huge
-  // pages before the scene was built
-  double huge_mb = -1, anon_mb = -1, huge0_mb = -1;
+  // the process's huge pages before the scene was built and while it stepped (the
+  // bandwidth test's 512 MB of copy buffers and what the allocator kept of earlier
+  // scenes come before; a scene's lattice buffers, ~90 MB at 64³, should all add)
+  HugePages before, stepping;
   double ibm() const { return forces + spread + interp; }
 };
 
@@ -96,28 +97,6 @@ Parts per_step(const Parts& a, const Parts& b, int steps) {
 int auto_layers(const Config& c, double cell_volume, int n_side) {
   const double want = 0.30 * double(c.N * c.N * c.N) / (double(n_side * n_side) * cell_volume);
   return std::max(1, int(std::lround(want)));
-}
-
-// The process's anonymous memory and how much of it is on transparent huge pages
-// (MB, from /proc/self/smaps_rollup; -1 where that is not available). The tables
-// print the huge pages before the scene was built (the copy buffers of the
-// bandwidth test, 512 MB, and what the allocator kept of earlier scenes) and while
-// it stepped, against the anonymous memory then: a scene's lattice buffers (~90 MB
-// at 64³) should all be on huge pages. The lattice
-// buffers are advised to use huge pages (fluid/memory.hpp); on small pages the
-// fluid part of a step takes 1.3–1.7× as long, so a figure taken without them shows
-// itself here.
-void huge_pages(double& huge_mb, double& anon_mb) {
-  huge_mb = anon_mb = -1;
-  FILE* f = std::fopen("/proc/self/smaps_rollup", "r");
-  if (!f) return;
-  char line[256];
-  while (std::fgets(line, sizeof line, f)) {
-    long kb = 0;
-    if (std::sscanf(line, "AnonHugePages: %ld kB", &kb) == 1) huge_mb = double(kb) / 1024.0;
-    if (std::sscanf(line, "Anonymous: %ld kB", &kb) == 1) anon_mb = double(kb) / 1024.0;
-  }
-  std::fclose(f);
 }
 
 // Builds the scene; returns the simulation.
@@ -163,8 +142,7 @@ lbib_sim* build(const Config& c, Parts& info) {
 
 // Best repetition (by whole-step time) of `steps` steps after a warm-up of 3.
 Parts measure(const Config& c, int steps, int reps) {
-  double huge0 = -1, anon0 = -1;  // before the scene (the bandwidth test's copy buffers stay)
-  huge_pages(huge0, anon0);
+  const HugePages before = huge_pages();
   Parts info;
   lbib_sim* s = build(c, info);
   check(lbib_sim_step(s, 3), "warm-up");
@@ -176,8 +154,8 @@ Parts measure(const Config& c, int steps, int reps) {
     const Parts d = per_step(a, read_times(s), steps);
     if (d.step < best.step) best = d;
   }
-  huge_pages(best.huge_mb, best.anon_mb);
-  best.huge0_mb = huge0;
+  best.before = before;
+  best.stepping = huge_pages();
   lbib_sim_destroy(s);
   best.cells = info.cells;
   best.nodes = info.nodes;
@@ -275,8 +253,8 @@ int main(int argc, char** argv) {
     const double nd = double(p.nodes);
     std::printf("  %-7s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f | %10.1f %10.1f %10.1f | %.0f -> %.0f of %.0f\n",
                 stencil_name(st), 1e3 * p.step, 1e3 * p.fluid, 1e3 * p.forces, 1e3 * p.spread, 1e3 * p.interp,
-                1e3 * p.guards, 1e9 * p.forces / nd, 1e9 * p.spread / nd, 1e9 * p.interp / nd, p.huge0_mb, p.huge_mb,
-                p.anon_mb);
+                1e3 * p.guards, 1e9 * p.forces / nd, 1e9 * p.spread / nd, 1e9 * p.interp / nd, p.before.huge_mb,
+                p.stepping.huge_mb, p.stepping.anon_mb);
   }
 
   // Membrane terms: the forces part with one term on, minus the same with none.
@@ -346,8 +324,8 @@ int main(int argc, char** argv) {
     c.membrane_interval = every;
     const Parts p = every == 1 ? p2 : measure(c, 4 * ((steps + 3) / 4), reps);
     std::printf("  %-10lld %8.3f %8.3f %8.3f %8.3f %9.0f%% | %.0f -> %.0f of %.0f\n", (long long)every,
-                1e3 * p.step, 1e3 * p.fluid, 1e3 * p.forces, 1e3 * p.ibm(), 100.0 * p.ibm() / p.fluid, p.huge0_mb,
-                p.huge_mb, p.anon_mb);
+                1e3 * p.step, 1e3 * p.fluid, 1e3 * p.forces, 1e3 * p.ibm(), 100.0 * p.ibm() / p.fluid,
+                p.before.huge_mb, p.stepping.huge_mb, p.stepping.anon_mb);
   }
 
   // Guards: the full check every K steps; its cost per check from the guard clock.
