@@ -147,6 +147,7 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_MESH_AREA_DRIFT = 25
   integer(c_int32_t), parameter :: LBIB_MESH_MAX_STRETCH = 26
   integer(c_int32_t), parameter :: LBIB_MESH_MIN_AREA_RATIO = 27
+  integer(c_int32_t), parameter :: LBIB_MESH_REFERENCE_SHARERS = 28
 
   ! ---- enum lbib_model -----------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_MODEL_NONE = 0

@@ -211,7 +211,9 @@ enum lbib_mesh_key {
     LBIB_MESH_VOLUME_DRIFT = 24, /* get: (V − V0)/V0, V0 = volume when the mesh was added */
     LBIB_MESH_AREA_DRIFT = 25,   /* get: (A − A0)/A0, A0 = area of the reference shape */
     LBIB_MESH_MAX_STRETCH = 26,  /* get: largest principal stretch of any triangle */
-    LBIB_MESH_MIN_AREA_RATIO = 27 /* get: smallest triangle area over its reference area */
+    LBIB_MESH_MIN_AREA_RATIO = 27,/* get: smallest triangle area over its reference area */
+    LBIB_MESH_REFERENCE_SHARERS = 28 /* get: meshes (this one included) that read this mesh's one
+                                  copy of the reference data (0 for marker points), see lbib_mesh_set_reference */
 };
 
 enum lbib_model {
@@ -395,6 +397,13 @@ LBIB_API int32_t lbib_mesh_load(lbib_sim *sim, const char *path, int32_t *out_id
 /* Sets the reference (stress-free) shape of a surface mesh, xyz [in] 3*nverts
  * finite doubles with the mesh's topology: a cell can start deformed, a capsule
  * pre-inflated. Also resets the reference dihedral angles, V0 and A0.
+ * Meshes with the same triangles and bitwise the same reference coordinates read one
+ * shared copy of the reference data (~370 bytes per vertex, ~220 of which the
+ * membrane forces read every step): for many cells of one type, give each the same
+ * array (the shape around the origin, say: only the shape matters, not where it is
+ * or how it is turned). The results are the same bits either way. The generators
+ * (lbib_mesh_add_sphere, _rbc, _ellipsoid) do this themselves: their reference is
+ * the generated shape around the origin. LBIB_MESH_REFERENCE_SHARERS counts sharers.
  * Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle). */
 LBIB_API int32_t lbib_mesh_set_reference(lbib_sim *sim, int32_t id, const double *xyz, int64_t len);
 

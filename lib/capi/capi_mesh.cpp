@@ -149,7 +149,6 @@ int32_t lbib_mesh_eval_forces(lbib_sim* sim, int32_t id, double* dst, int64_t le
 
 namespace {
 
-
 template <class Make>
 void add_surface(lbib_sim* sim, int32_t* out_id, Make&& make) {
   auto& s = live_mut(sim);
@@ -158,8 +157,19 @@ void add_surface(lbib_sim* sim, int32_t* out_id, Make&& make) {
   *out_id = s.add_mesh(std::move(m.x), std::move(m.tri));
 }
 
-void check_centre(const double* c) {
-  if (!c) fail(LBIB_EINVAL, "centre is NULL");
+// make(centre) builds the surface around centre. Its reference shape is the same
+// surface around the origin, so that all cells one generator makes with the same
+// size share one copy of the reference data (Simulation::add_mesh); the energy is
+// invariant under translation, so this is the same stress-free shape.
+template <class Make>
+void add_generated(lbib_sim* sim, const double centre[3], int32_t* out_id, Make&& make) {
+  auto& s = live_mut(sim);
+  if (!out_id) fail(LBIB_EINVAL, "out_id is NULL");
+  if (!centre) fail(LBIB_EINVAL, "centre is NULL");
+  lbib::membrane::TriMesh m = make(centre);
+  const double origin[3] = {0.0, 0.0, 0.0};
+  const lbib::membrane::TriMesh ref = make(origin);
+  *out_id = s.add_mesh(std::move(m.x), std::move(m.tri), &ref.x);
 }
 
 }  // namespace
@@ -169,9 +179,8 @@ extern "C" {
 int32_t lbib_mesh_add_sphere(lbib_sim* sim, const double centre[3], double radius, int32_t subdivisions,
                              int32_t* out_id) {
   return guarded("lbib_mesh_add_sphere", [&] {
-    add_surface(sim, out_id, [&] {
-      check_centre(centre);
-      return lbib::membrane::icosphere(centre, radius, subdivisions);
+    add_generated(sim, centre, out_id, [&](const double* c) {
+      return lbib::membrane::icosphere(c, radius, subdivisions);
     });
   });
 }
@@ -179,9 +188,8 @@ int32_t lbib_mesh_add_sphere(lbib_sim* sim, const double centre[3], double radiu
 int32_t lbib_mesh_add_rbc(lbib_sim* sim, const double centre[3], double radius, int32_t subdivisions,
                           int32_t* out_id) {
   return guarded("lbib_mesh_add_rbc", [&] {
-    add_surface(sim, out_id, [&] {
-      check_centre(centre);
-      return lbib::membrane::rbc(centre, radius, subdivisions);
+    add_generated(sim, centre, out_id, [&](const double* c) {
+      return lbib::membrane::rbc(c, radius, subdivisions);
     });
   });
 }
@@ -189,10 +197,9 @@ int32_t lbib_mesh_add_rbc(lbib_sim* sim, const double centre[3], double radius, 
 int32_t lbib_mesh_add_ellipsoid(lbib_sim* sim, const double centre[3], const double semi_axes[3],
                                 int32_t subdivisions, int32_t* out_id) {
   return guarded("lbib_mesh_add_ellipsoid", [&] {
-    add_surface(sim, out_id, [&] {
-      check_centre(centre);
+    add_generated(sim, centre, out_id, [&](const double* c) {
       if (!semi_axes) fail(LBIB_EINVAL, "semi_axes is NULL");
-      return lbib::membrane::ellipsoid(centre, semi_axes, subdivisions);
+      return lbib::membrane::ellipsoid(c, semi_axes, subdivisions);
     });
   });
 }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <memory>
 #include <type_traits>
 #include <utility>
 
@@ -638,12 +640,16 @@ struct HalfEdge {
 
 }  // namespace
 
-Membrane::Membrane(const TriMesh& reference) : ref_(reference) {
-  if (ref_.x.size() % 3 != 0 || ref_.tri.size() % 3 != 0)
-    fail(LBIB_EINVAL, "Membrane: the arrays hold ", ref_.x.size(), " coordinates and ",
-         ref_.tri.size(), " indices, not multiples of 3");
-  const int64_t nv = ref_.nverts(), nt = ref_.ntris();
-  const int32_t* tri = ref_.tri.data();
+Membrane::Membrane(const TriMesh& reference) {
+  auto sh = std::make_shared<Shape>();
+  Shape& S = *sh;
+  S.ref = reference;
+  TriMesh& ref = S.ref;
+  if (ref.x.size() % 3 != 0 || ref.tri.size() % 3 != 0)
+    fail(LBIB_EINVAL, "Membrane: the arrays hold ", ref.x.size(), " coordinates and ",
+         ref.tri.size(), " indices, not multiples of 3");
+  const int64_t nv = ref.nverts(), nt = ref.ntris();
+  const int32_t* tri = ref.tri.data();
   for (int64_t i = 0; i < 3 * nt; ++i)
     if (tri[i] < 0 || tri[i] >= nv)
       fail(LBIB_EINVAL, "Membrane: triangle ", i / 3, " references vertex ", tri[i],
@@ -659,13 +665,15 @@ Membrane::Membrane(const TriMesh& reference) : ref_(reference) {
   std::sort(he.begin(), he.end(), [](const HalfEdge& p, const HalfEdge& q) {
     return p.key < q.key || (p.key == q.key && p.t < q.t);
   });
+  std::vector<int32_t>& ea = S.ea, &eb = S.eb, &ec = S.ec, &ed = S.ed, &tedge = S.tedge,
+                      &tnbr = S.tnbr;
   const size_t ne = he.size() / 2;
-  ea_.reserve(ne);
-  eb_.reserve(ne);
-  ec_.reserve(ne);
-  ed_.reserve(ne);
-  tedge_.resize(sz(3 * nt));
-  tnbr_.resize(sz(3 * nt));
+  ea.reserve(ne);
+  eb.reserve(ne);
+  ec.reserve(ne);
+  ed.reserve(ne);
+  tedge.resize(sz(3 * nt));
+  tnbr.resize(sz(3 * nt));
   for (size_t i = 0; i < he.size(); i += 2) {
     const auto lo = static_cast<int32_t>(he[i].key >> 32);
     const auto hi = static_cast<int32_t>(he[i].key & 0xffffffffu);
@@ -679,21 +687,25 @@ Membrane::Membrane(const TriMesh& reference) : ref_(reference) {
     if (t1[k1] == t2[k2])
       fail(LBIB_EINVAL, "Membrane: triangles ", he[i].t, " and ", he[i + 1].t, " traverse edge (",
            lo, ", ", hi, ") in the same direction (validate the surface first)");
-    ea_.push_back(t1[k1]);
-    eb_.push_back(t1[(k1 + 1) % 3]);
-    ec_.push_back(t1[(k1 + 2) % 3]);
-    ed_.push_back(t2[(k2 + 2) % 3]);
-    const auto e = static_cast<int32_t>(ea_.size() - 1);
-    tedge_[sz(k1 * nt + he[i].t)] = e;
-    tedge_[sz(k2 * nt + he[i + 1].t)] = e;
-    tnbr_[sz(k1 * nt + he[i].t)] = he[i + 1].t;
-    tnbr_[sz(k2 * nt + he[i + 1].t)] = he[i].t;
+    ea.push_back(t1[k1]);
+    eb.push_back(t1[(k1 + 1) % 3]);
+    ec.push_back(t1[(k1 + 2) % 3]);
+    ed.push_back(t2[(k2 + 2) % 3]);
+    const auto e = static_cast<int32_t>(ea.size() - 1);
+    tedge[sz(k1 * nt + he[i].t)] = e;
+    tedge[sz(k2 * nt + he[i + 1].t)] = e;
+    tnbr[sz(k1 * nt + he[i].t)] = he[i + 1].t;
+    tnbr[sz(k2 * nt + he[i + 1].t)] = he[i].t;
   }
-  r_ = compute_reference_(ref_.x.data());
+  S.r = compute_reference(S, ref.x.data());
+  S.fingerprint = fingerprint(ref.tri, ref.x);
+  shape_ = std::move(sh);
 }
 
-Membrane::Reference Membrane::compute_reference_(const double* xref) const {
-  const int64_t nv = nverts(), nt = ntris();
+Membrane::Reference Membrane::compute_reference(const Shape& S, const double* xref) {
+  const int64_t nv = S.ref.nverts(), nt = S.ref.ntris();
+  const TriMesh& ref = S.ref;
+  const std::vector<int32_t>& ea = S.ea, &eb = S.eb, &ec = S.ec, &ed = S.ed, &tedge = S.tedge;
   for (int64_t i = 0; i < 3 * nv; ++i)
     if (!std::isfinite(xref[i]))
       fail(LBIB_EINVAL, "Membrane reference: vertex ", i / 3, " has a non-finite coordinate ",
@@ -704,7 +716,7 @@ Membrane::Reference Membrane::compute_reference_(const double* xref) const {
   r.h22.resize(sz(nt));
   r.inv_det.resize(sz(nt));
   r.area.resize(sz(nt));
-  const int32_t* tri = ref_.tri.data();
+  const int32_t* tri = ref.tri.data();
   for (int64_t t = 0; t < nt; ++t) {
     const double* a = xref + 3 * sz(tri[3 * t]);
     const double* b = xref + 3 * sz(tri[3 * t + 1]);
@@ -727,15 +739,15 @@ Membrane::Reference Membrane::compute_reference_(const double* xref) const {
     r.area[sz(t)] = 0.5 * std::sqrt(det);
     r.total_area += r.area[sz(t)];
   }
-  if (nt > 0) r.volume = enclosed_volume(ref_, xref);
-  const size_t ne = ea_.size();
+  if (nt > 0) r.volume = enclosed_volume(ref, xref);
+  const size_t ne = ea.size();
   r.cos0.resize(ne);
   r.sin0.resize(ne);
   for (size_t i = 0; i < ne; ++i) {
-    const double* a = xref + 3 * sz(ea_[i]);
-    const double* b = xref + 3 * sz(eb_[i]);
-    const double* c = xref + 3 * sz(ec_[i]);
-    const double* d = xref + 3 * sz(ed_[i]);
+    const double* a = xref + 3 * sz(ea[i]);
+    const double* b = xref + 3 * sz(eb[i]);
+    const double* c = xref + 3 * sz(ec[i]);
+    const double* d = xref + 3 * sz(ed[i]);
     double e[3], u[3], w[3];
     for (int k = 0; k < 3; ++k) {
       e[k] = b[k] - a[k];
@@ -748,23 +760,65 @@ Membrane::Reference Membrane::compute_reference_(const double* xref) const {
     r.cos0[i] /= h;
     r.sin0[i] /= h;
   }
-  r.cos0t.resize(tedge_.size());
-  r.sin0t.resize(tedge_.size());
-  for (size_t s = 0; s < tedge_.size(); ++s) {
-    r.cos0t[s] = r.cos0[sz(tedge_[s])];
-    r.sin0t[s] = r.sin0[sz(tedge_[s])];
+  r.cos0t.resize(tedge.size());
+  r.sin0t.resize(tedge.size());
+  for (size_t s = 0; s < tedge.size(); ++s) {
+    r.cos0t[s] = r.cos0[sz(tedge[s])];
+    r.sin0t[s] = r.sin0[sz(tedge[s])];
   }
   return r;
 }
 
 void Membrane::set_reference(const double* xref) {
   if (xref == nullptr) fail(LBIB_EINVAL, "set_reference: xref is NULL");
-  Reference r = compute_reference_(xref);
+  Reference r = compute_reference(*shape_, xref);
   if (moduli_.kv > 0 && !(r.volume > 0))
     fail(LBIB_EINVAL, "set_reference: the reference volume is ", r.volume,
          ", but kv > 0 needs a positive one");
-  r_ = std::move(r);
-  ref_.x.assign(xref, xref + 3 * nverts());
+  auto sh = std::make_shared<Shape>(*shape_);  // the topology; the old one may be shared
+  sh->r = std::move(r);
+  sh->ref.x.assign(xref, xref + 3 * nverts());
+  sh->fingerprint = fingerprint(sh->ref.tri, sh->ref.x);
+  shape_ = std::move(sh);
+}
+
+void Membrane::set_reference_shared(const Membrane& other) {
+  if (other.shape_->ref.tri != shape_->ref.tri || other.nverts() != nverts())
+    fail(LBIB_EINVAL, "set_reference_shared: the other membrane has other triangles");
+  if (moduli_.kv > 0 && !(other.reference_volume() > 0))
+    fail(LBIB_EINVAL, "set_reference: the reference volume is ", other.reference_volume(),
+         ", but kv > 0 needs a positive one");
+  shape_ = other.shape_;
+}
+
+Membrane Membrane::sharing_reference(const Membrane& other) {
+  Membrane m(other);
+  m.moduli_ = Moduli{};
+  return m;
+}
+
+bool Membrane::has_reference(const std::vector<int32_t>& tri, const std::vector<double>& xref,
+                             uint64_t fp) const {
+  // bitwise, not ==: the reference data are a function of the bits (−0.0 ≠ 0.0 here)
+  const Shape& S = *shape_;
+  return S.fingerprint == fp && S.ref.tri.size() == tri.size() && S.ref.x.size() == xref.size() &&
+         std::memcmp(S.ref.tri.data(), tri.data(), tri.size() * sizeof(int32_t)) == 0 &&
+         std::memcmp(S.ref.x.data(), xref.data(), xref.size() * sizeof(double)) == 0;
+}
+
+uint64_t Membrane::fingerprint(const std::vector<int32_t>& tri, const std::vector<double>& xref) {
+  // FNV-1a over the bytes of both arrays (a filter before the comparison, not a proof)
+  uint64_t h = 14695981039346656037ull;
+  auto mix = [&h](const void* data, size_t bytes) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  const uint64_t nt = tri.size(), nx = xref.size();
+  mix(&nt, sizeof nt);
+  mix(tri.data(), tri.size() * sizeof(int32_t));
+  mix(&nx, sizeof nx);
+  mix(xref.data(), xref.size() * sizeof(double));
+  return h;
 }
 
 void Membrane::set_moduli(const Moduli& m) {
@@ -781,10 +835,10 @@ void Membrane::set_moduli(const Moduli& m) {
         fail(LBIB_EINVAL, "set_moduli: ", kv.first, " = ", kv.second,
              " needs a triangulated surface, but the mesh has no triangles");
   }
-  if (m.kv > 0 && !(r_.volume > 0))
+  if (m.kv > 0 && !(reference_volume() > 0))
     fail(LBIB_EINVAL, "set_moduli: kv = ", m.kv, " needs a positive reference volume, but it is ",
-         r_.volume);
-  if (m.ka > 0 && !(r_.total_area > 0))
+         reference_volume());
+  if (m.ka > 0 && !(reference_area() > 0))
     fail(LBIB_EINVAL, "set_moduli: ka = ", m.ka, " needs a positive reference area");
   moduli_ = m;
 }
@@ -803,6 +857,8 @@ void Membrane::add_forces(const double* x, double* F) const {
   const bool strain = strain_active(), vol = moduli_.kv > 0, area = moduli_.ka > 0,
              bend = moduli_.kb > 0;
   if (nt == 0 || !(strain || vol || area || bend)) return;
+  const TriMesh& ref = shape_->ref;
+  const Reference& rf = shape_->r;
   const double o[3] = {x[0], x[1], x[2]};
   Scratch& sc = scratch();
   sc.reserve(nt, nv);
@@ -816,7 +872,7 @@ void Membrane::add_forces(const double* x, double* F) const {
     for (int64_t t0 = 0; t0 < nt; t0 += kBlock) {
       const int n = static_cast<int>(std::min<int64_t>(kBlock, nt - t0));
       const size_t s = sz(t0);
-      gather_corners(ref_.tri.data(), t0, n, x, p);
+      gather_corners(ref.tri.data(), t0, n, x, p);
       prep_normsq(n, p, nrm);
       sqrt_row(nrm, n);
       prep_block(n, p, o, nrm, sc.q + s, nh, va[0], va[1]);
@@ -828,23 +884,23 @@ void Membrane::add_forces(const double* x, double* F) const {
       accumulate(acc_a, va[1], n);
     }
     const double V = lane_sum(acc_v) / 6.0, A = lane_sum(acc_a) / 2.0;
-    if (vol) cv = -moduli_.kv * (V - r_.volume) / r_.volume / 6.0;
-    if (area) ca = -moduli_.ka * (A - r_.total_area) / r_.total_area / 2.0;
+    if (vol) cv = -moduli_.kv * (V - rf.volume) / rf.volume / 6.0;
+    if (area) ca = -moduli_.ka * (A - rf.total_area) / rf.total_area / 2.0;
   }
   std::fill(sc.acc4, sc.acc4 + 4 * nv, 0.0);
   ForcePass fp{};
-  fp.tri = ref_.tri.data();
-  fp.nbr = tnbr_.data();
+  fp.tri = ref.tri.data();
+  fp.nbr = shape_->tnbr.data();
   fp.nt = nt;
   fp.x = x;
   fp.o = o;
-  fp.h11 = r_.h11.data();
-  fp.h12 = r_.h12.data();
-  fp.h22 = r_.h22.data();
-  fp.inv_det = r_.inv_det.data();
-  fp.area0 = r_.area.data();
-  fp.cos0t = r_.cos0t.data();
-  fp.sin0t = r_.sin0t.data();
+  fp.h11 = rf.h11.data();
+  fp.h12 = rf.h12.data();
+  fp.h22 = rf.h22.data();
+  fp.inv_det = rf.inv_det.data();
+  fp.area0 = rf.area.data();
+  fp.cos0t = rf.cos0t.data();
+  fp.sin0t = rf.sin0t.data();
   fp.cv = cv;
   fp.ca = ca;
   fp.kb = moduli_.kb;
@@ -864,7 +920,10 @@ void Membrane::add_forces(const double* x, double* F) const {
 Energies Membrane::energies(const double* x) const {
   Energies en;
   const int64_t nt = ntris();
-  const int32_t* tri = ref_.tri.data();
+  const TriMesh& ref = shape_->ref;
+  const Reference& rf = shape_->r;
+  const std::vector<int32_t>& ea = shape_->ea, &eb = shape_->eb, &ec = shape_->ec, &ed = shape_->ed;
+  const int32_t* tri = ref.tri.data();
   alignas(64) double p[9][kBlock];
   const double o[3] = {nverts() > 0 ? x[0] : 0.0, nverts() > 0 ? x[1] : 0.0,
                        nverts() > 0 ? x[2] : 0.0};
@@ -879,30 +938,30 @@ Energies Membrane::energies(const double* x) const {
       if (strain) {
         const size_t s = sz(t0);
         en.strain += moduli_.law == StrainLaw::Skalak
-                         ? strain_energy_block(sk, n, &r_.h11[s], &r_.h12[s], &r_.h22[s],
-                                               &r_.inv_det[s], &r_.area[s], p)
-                         : strain_energy_block(nh, n, &r_.h11[s], &r_.h12[s], &r_.h22[s],
-                                               &r_.inv_det[s], &r_.area[s], p);
+                         ? strain_energy_block(sk, n, &rf.h11[s], &rf.h12[s], &rf.h22[s],
+                                               &rf.inv_det[s], &rf.area[s], p)
+                         : strain_energy_block(nh, n, &rf.h11[s], &rf.h12[s], &rf.h22[s],
+                                               &rf.inv_det[s], &rf.area[s], p);
       }
       volume_area_block(n, p, v6, a2);
     }
   }
   if (moduli_.kv > 0) {
-    const double dv = v6 / 6.0 - r_.volume;
-    en.volume = 0.5 * moduli_.kv * dv * dv / r_.volume;
+    const double dv = v6 / 6.0 - rf.volume;
+    en.volume = 0.5 * moduli_.kv * dv * dv / rf.volume;
   }
   if (moduli_.ka > 0) {
-    const double da = a2 / 2.0 - r_.total_area;
-    en.area = 0.5 * moduli_.ka * da * da / r_.total_area;
+    const double da = a2 / 2.0 - rf.total_area;
+    en.area = 0.5 * moduli_.ka * da * da / rf.total_area;
   }
   if (moduli_.kb > 0) {
-    const size_t ne = ea_.size();
-    double eb = 0;
+    const size_t ne = ea.size();
+    double sum = 0;
     for (size_t i = 0; i < ne; ++i) {
-      const double* a = x + 3 * sz(ea_[i]);
-      const double* b = x + 3 * sz(eb_[i]);
-      const double* c = x + 3 * sz(ec_[i]);
-      const double* d = x + 3 * sz(ed_[i]);
+      const double* a = x + 3 * sz(ea[i]);
+      const double* b = x + 3 * sz(eb[i]);
+      const double* c = x + 3 * sz(ec[i]);
+      const double* d = x + 3 * sz(ed[i]);
       double e[3], u[3], w[3], cs, sn;
       for (int k = 0; k < 3; ++k) {
         e[k] = b[k] - a[k];
@@ -910,9 +969,9 @@ Energies Membrane::energies(const double* x) const {
         w[k] = d[k] - a[k];
       }
       dihedral(e, u, w, cs, sn);
-      eb += 1.0 - (cs * r_.cos0[i] + sn * r_.sin0[i]);
+      sum += 1.0 - (cs * rf.cos0[i] + sn * rf.sin0[i]);
     }
-    en.bending = moduli_.kb * eb;
+    en.bending = moduli_.kb * sum;
   }
   return en;
 }

@@ -38,6 +38,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "membrane/generators.hpp"
@@ -74,6 +75,10 @@ class Membrane {
   // Error(LBIB_EINVAL) for non-finite values or a zero-area triangle; on a throw the
   // previous reference is kept.
   void set_reference(const double* xref);
+  // set_reference() to other's reference shape without computing it again: this
+  // membrane then reads other's reference data. Throws Error(LBIB_EINVAL) unless
+  // other has the same triangles, and as set_reference() for κV.
+  void set_reference_shared(const Membrane& other);
 
   // Throws Error(LBIB_EINVAL, "... ks = -1 ...") naming the key for a non-finite or
   // negative modulus, an unknown law, any non-zero modulus on a mesh without
@@ -92,12 +97,24 @@ class Membrane {
   void add_forces(const double* x, double* F) const;
   Energies energies(const double* x) const;
 
-  const TriMesh& topology() const { return ref_; }  // positions = the reference shape
-  int64_t nverts() const { return ref_.nverts(); }
-  int64_t ntris() const { return ref_.ntris(); }
-  int64_t nedges() const { return static_cast<int64_t>(ea_.size()); }
-  double reference_volume() const { return r_.volume; }
-  double reference_area() const { return r_.total_area; }
+  const TriMesh& topology() const { return shape_->ref; }  // positions = the reference shape
+  int64_t nverts() const { return shape_->ref.nverts(); }
+  int64_t ntris() const { return shape_->ref.ntris(); }
+  int64_t nedges() const { return static_cast<int64_t>(shape_->ea.size()); }
+  double reference_volume() const { return shape_->r.volume; }
+  double reference_area() const { return shape_->r.total_area; }
+
+  // Sharing of the reference data between meshes of one cell type. A membrane with
+  // other's topology and reference shape that reads other's reference data (not a
+  // copy; neither sees the other's later set_reference) and has no moduli.
+  static Membrane sharing_reference(const Membrane& other);
+  bool shares_reference_with(const Membrane& other) const { return shape_ == other.shape_; }
+  // Whether this membrane's triangles and reference coordinates are bitwise tri
+  // (3·ntris indices) and xref (3·nverts values): then its reference data are the
+  // bits Membrane(TriMesh{xref, tri}) would compute. fp = fingerprint(tri, xref).
+  bool has_reference(const std::vector<int32_t>& tri, const std::vector<double>& xref,
+                     uint64_t fp) const;
+  static uint64_t fingerprint(const std::vector<int32_t>& tri, const std::vector<double>& xref);
 
  private:
   struct Reference {
@@ -108,15 +125,23 @@ class Membrane {
     std::vector<double> cos0t, sin0t;   // the same per triangle edge, at k·ntris + t
     double volume = 0, total_area = 0;
   };
-  Reference compute_reference_(const double* xref) const;
+  // Topology and reference data, immutable once built. Membranes made by
+  // sharing_reference() hold the same Shape, so cells of one type read one copy
+  // (~370 bytes per vertex, ~220 of which add_forces reads at every call). set_reference()
+  // builds a new Shape for this membrane only.
+  struct Shape {
+    TriMesh ref;  // positions = the reference shape
+    // edges: T1 = (a, b, c) traverses a→b, T2 = (b, a, d)
+    std::vector<int32_t> ea, eb, ec, ed;
+    // Per triangle t and local edge k (from corner k to corner k+1), at k·ntris + t:
+    // the edge's index and the triangle on its other side (for add_forces).
+    std::vector<int32_t> tedge, tnbr;
+    Reference r;
+    uint64_t fingerprint = 0;  // of ref (triangles and coordinates)
+  };
+  static Reference compute_reference(const Shape& s, const double* xref);
 
-  TriMesh ref_;
-  // edges: T1 = (a, b, c) traverses a→b, T2 = (b, a, d)
-  std::vector<int32_t> ea_, eb_, ec_, ed_;
-  // Per triangle t and local edge k (from corner k to corner k+1), at k·ntris + t:
-  // the edge's index and the triangle on its other side (for add_forces).
-  std::vector<int32_t> tedge_, tnbr_;
-  Reference r_;
+  std::shared_ptr<const Shape> shape_;
   Moduli moduli_;
 };
 

@@ -220,8 +220,7 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     m.volume0 = r.get_value<double>(p + "volume0");
     if (!m.tri.empty()) {
       try {
-        membrane::TriMesh ref{r.get_array<double>(p + "reference", nx3), m.tri};
-        m.membrane = std::make_unique<membrane::Membrane>(ref);
+        m.membrane = s.make_membrane(m.tri, r.get_array<double>(p + "reference", nx3));
         membrane::Moduli mod;
         mod.law = model == 2 ? membrane::StrainLaw::Skalak
                              : (model == 3 ? membrane::StrainLaw::NeoHookean : membrane::StrainLaw::None);

@@ -536,7 +536,7 @@ void Simulation::totals(double& mass, double momentum[3]) const {
 
 // ---- meshes ---------------------------------------------------------------------------
 
-int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri) {
+int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, const std::vector<double>* reference) {
   host_changed_state();
   const int64_t n = int64_t(x.size() / 3);
   if (n < 1) fail(LBIB_EINVAL, "a mesh needs at least one vertex");
@@ -566,7 +566,9 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri) {
          x[size_t(3 * bad + 2)], ") has no fluid cell in its stencil (inside a solid or beyond a wall)");
   Mesh m;
   if (!tri.empty()) {
-    m.membrane = std::make_unique<membrane::Membrane>(membrane::TriMesh{x, tri});
+    if (reference && reference->size() != x.size())
+      fail(LBIB_EINVAL, "the reference shape holds ", reference->size(), " values, the mesh ", x.size());
+    m.membrane = make_membrane(tri, reference ? *reference : x);
     m.volume0 = m.membrane->reference_volume();
   }
   m.anchor = x;
@@ -592,6 +594,23 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri) {
   }
   touch();
   return id;
+}
+
+const membrane::Membrane* Simulation::same_reference(const std::vector<int32_t>& tri,
+                                                     const std::vector<double>& xref, const Mesh* except) const {
+  const uint64_t fp = membrane::Membrane::fingerprint(tri, xref);
+  for (const auto& kv : meshes_) {
+    const Mesh& o = kv.second;
+    if (&o != except && o.membrane && o.membrane->has_reference(tri, xref, fp)) return o.membrane.get();
+  }
+  return nullptr;
+}
+
+std::unique_ptr<membrane::Membrane> Simulation::make_membrane(const std::vector<int32_t>& tri,
+                                                              const std::vector<double>& xref) const {
+  if (const membrane::Membrane* o = same_reference(tri, xref, nullptr))
+    return std::make_unique<membrane::Membrane>(membrane::Membrane::sharing_reference(*o));
+  return std::make_unique<membrane::Membrane>(membrane::TriMesh{xref, tri});
 }
 
 Mesh& Simulation::mesh_mut(int32_t id) {
@@ -702,6 +721,13 @@ double Simulation::get_mesh_real(int32_t id, int key) const {
     case LBIB_MESH_ENERGY_AREA: return m.model >= Model::Skalak ? energies().area : 0.0;
     case LBIB_MESH_REF_VOLUME: return m.membrane ? m.membrane->reference_volume() : 0.0;
     case LBIB_MESH_REF_AREA: return m.membrane ? m.membrane->reference_area() : 0.0;
+    case LBIB_MESH_REFERENCE_SHARERS: {
+      if (!m.membrane) return 0.0;
+      int64_t count = 0;
+      for (const auto& kv : meshes_)
+        if (kv.second.membrane && kv.second.membrane->shares_reference_with(*m.membrane)) ++count;
+      return double(count);
+    }
     case LBIB_MESH_EDGE_MEAN:
     case LBIB_MESH_EDGE_MAX: {
       double sum = 0, mx = 0;
@@ -782,7 +808,11 @@ void Simulation::set_mesh_reference(int32_t id, const double* x, int64_t len) {
   if (!m.membrane) fail(LBIB_EINVAL, "mesh ", id, ": marker points have no reference shape");
   check_length("reference buffer", len, 3 * m.nodes());
   try {
-    m.membrane->set_reference(x);
+    const std::vector<double> xv(x, x + len);
+    if (const membrane::Membrane* o = same_reference(m.tri, xv, &m))
+      m.membrane->set_reference_shared(*o);
+    else
+      m.membrane->set_reference(x);
   } catch (const Error& e) {
     fail(e.status(), "mesh ", id, ": ", e.what());
   }

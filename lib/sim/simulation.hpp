@@ -100,7 +100,11 @@ class Simulation {
   const double* view_field(int field, int64_t* len);
 
   // Meshes.
-  int32_t add_mesh(std::vector<double> x, std::vector<int32_t> tri);
+  // reference: the reference shape (3 per node, the mesh's topology), or null for x.
+  // Meshes with the same triangles and bitwise the same reference coordinates share
+  // one copy of the reference data (the generators pass the shape at the origin).
+  int32_t add_mesh(std::vector<double> x, std::vector<int32_t> tri,
+                   const std::vector<double>* reference = nullptr);
   void remove_mesh(int32_t id);
   const Mesh& mesh(int32_t id) const;
   const std::map<int32_t, Mesh>& meshes() const { return meshes_; }
@@ -147,6 +151,14 @@ class Simulation {
     return fn(static_cast<const fluid::Fluid<double>&>(*fluid_d_));
   }
   Mesh& mesh_mut(int32_t id);
+  // The membrane of triangles tri with reference coordinates xref: sharing the
+  // reference data of a mesh (other than `except`) whose triangles and reference
+  // coordinates are bitwise these (its data are the bits a new copy would hold),
+  // else its own; null for none.
+  const membrane::Membrane* same_reference(const std::vector<int32_t>& tri, const std::vector<double>& xref,
+                                           const Mesh* except) const;
+  std::unique_ptr<membrane::Membrane> make_membrane(const std::vector<int32_t>& tri,
+                                                    const std::vector<double>& xref) const;
   void touch() { ++generation_; }
   void refuse_after_start(const char* what) const;
   bool force_field_active() const;

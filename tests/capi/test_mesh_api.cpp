@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <algorithm>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim_fixture.hpp"
@@ -218,6 +220,108 @@ TEST(MeshApi, TetherForcesAndRoundTrips) {
   int32_t id2 = 0;
   ASSERT_EQ(lbib_mesh_add(s, kTet, 4, kTetTris, 4, &id2), LBIB_OK);
   EXPECT_NE(id2, id);  // ids are never reused
+}
+
+double sharers(lbib_sim* s, int32_t id) {
+  double v = -1;
+  EXPECT_EQ(lbib_mesh_get_real(s, id, LBIB_MESH_REFERENCE_SHARERS, &v), LBIB_OK) << lbib_last_error();
+  return v;
+}
+
+std::vector<double> positions(lbib_sim* s, int32_t id) {
+  int64_t nv = 0;
+  lbib_mesh_get_size(s, id, &nv, nullptr);
+  std::vector<double> x(size_t(3 * nv));
+  EXPECT_EQ(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), LBIB_OK);
+  return x;
+}
+
+std::vector<double> model_forces(lbib_sim* s, int32_t id) {
+  std::vector<double> F(positions(s, id).size());
+  EXPECT_EQ(lbib_mesh_eval_forces(s, id, F.data(), int64_t(F.size())), LBIB_OK) << lbib_last_error();
+  return F;
+}
+
+void all_moduli(lbib_sim* s, int32_t id) {
+  ASSERT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_SKALAK), LBIB_OK);
+  const std::pair<int32_t, double> mod[] = {
+      {LBIB_MESH_KS, 0.01}, {LBIB_MESH_KALPHA, 0.2}, {LBIB_MESH_KB, 0.002}, {LBIB_MESH_KV, 1.0}, {LBIB_MESH_KA, 1.0}};
+  for (const auto& m : mod) ASSERT_EQ(lbib_mesh_set_real(s, id, m.first, m.second), LBIB_OK);
+}
+
+// Cells of one shape read one copy of the reference data: the generators' cells of one
+// size share it (their reference is the shape around the origin), user meshes share it
+// once their reference coordinates are bitwise the same, and a new reference for one
+// mesh leaves the others as they were.
+TEST(MeshApi, CellsOfOneShapeShareOneCopyOfTheReference) {
+  Sim s(32, 32, 32);
+  const double c1[3] = {10.3, 10.1, 10.7}, c2[3] = {21.6, 20.2, 20.9}, c3[3] = {24, 8, 24}, c4[3] = {16, 24, 8};
+  int32_t rbc1 = 0, rbc2 = 0, small = 0, sphere = 0, points = 0, user = 0;
+  ASSERT_EQ(lbib_mesh_add_rbc(s, c1, 4.0, 2, &rbc1), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_add_rbc(s, c2, 4.0, 2, &rbc2), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_add_rbc(s, c3, 3.5, 2, &small), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_add_sphere(s, c4, 3.0, 2, &sphere), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_add(s, kTet, 4, nullptr, 0, &points), LBIB_OK);
+  EXPECT_EQ(sharers(s, rbc1), 2);
+  EXPECT_EQ(sharers(s, rbc2), 2);
+  EXPECT_EQ(sharers(s, small), 1) << "another size is another shape";
+  EXPECT_EQ(sharers(s, sphere), 1);
+  EXPECT_EQ(sharers(s, points), 0) << "marker points have no reference";
+
+  // The same cell added by hand: its reference is its positions, its own copy. The
+  // generator's reference (the shape around the origin) differs from it by the
+  // rounding of centre + shape, ≤ ulp(32)/2 ≈ 3.6e-15 per coordinate, ~3e-15 of an
+  // edge (h ≈ 1.2): the forces of a 10 % deformation then agree to ~1e-13 of their
+  // size times the conditioning of the reference metric; 1e-10 leaves three orders.
+  const std::vector<double> P = positions(s, rbc1);
+  int64_t nt = 0;
+  lbib_mesh_get_size(s, rbc1, nullptr, &nt);
+  std::vector<int32_t> tri(size_t(3 * nt));
+  ASSERT_EQ(lbib_mesh_copy_triangles(s, rbc1, tri.data(), 3 * nt), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_add(s, P.data(), int64_t(P.size() / 3), tri.data(), nt, &user), LBIB_OK);
+  EXPECT_EQ(sharers(s, user), 1);
+  std::vector<double> Pd = P;
+  for (size_t i = 0; i < Pd.size(); ++i)
+    Pd[i] = c1[i % 3] + (i % 3 == 0 ? 1.1 : 0.95) * (P[i] - c1[i % 3]) + 0.05 * std::sin(0.7 * double(i));
+  for (int32_t id : {rbc1, user}) {
+    all_moduli(s, id);
+    ASSERT_EQ(lbib_mesh_set_positions(s, id, Pd.data(), int64_t(Pd.size())), LBIB_OK);
+  }
+  const std::vector<double> Fgen = model_forces(s, rbc1), Fuser = model_forces(s, user);
+  double fmax = 0, dmax = 0;
+  for (size_t i = 0; i < Fgen.size(); ++i) {
+    fmax = std::max(fmax, std::fabs(Fuser[i]));
+    dmax = std::max(dmax, std::fabs(Fgen[i] - Fuser[i]));
+  }
+  EXPECT_GT(fmax, 1e-4) << "the deformation loads the membrane";
+  EXPECT_LE(dmax, 1e-10 * fmax);
+
+  // A reference set to the same array shares; the results are the bits of a copy.
+  ASSERT_EQ(lbib_mesh_set_reference(s, rbc2, P.data(), int64_t(P.size())), LBIB_OK);
+  EXPECT_EQ(sharers(s, rbc1), 1);
+  EXPECT_EQ(sharers(s, rbc2), 2) << "rbc2 now reads user's reference";
+  EXPECT_EQ(sharers(s, user), 2);
+  all_moduli(s, rbc2);
+  ASSERT_EQ(lbib_mesh_set_positions(s, rbc2, Pd.data(), int64_t(Pd.size())), LBIB_OK);
+  EXPECT_EQ(model_forces(s, rbc2), Fuser);
+  EXPECT_EQ(model_forces(s, user), Fuser);
+
+  // A refused reference changes nothing; another reference unshares only that mesh.
+  std::vector<double> bad = P;
+  bad[4] = std::nan("");
+  EXPECT_EQ(lbib_mesh_set_reference(s, rbc2, bad.data(), int64_t(bad.size())), LBIB_EINVAL);
+  EXPECT_EQ(sharers(s, rbc2), 2);
+  ASSERT_EQ(lbib_mesh_set_reference(s, rbc2, Pd.data(), int64_t(Pd.size())), LBIB_OK);
+  EXPECT_EQ(sharers(s, user), 1);
+  EXPECT_EQ(sharers(s, rbc2), 1);
+  EXPECT_EQ(model_forces(s, user), Fuser) << "user's reference moved with rbc2's";
+  for (double f : model_forces(s, rbc2)) EXPECT_LE(std::fabs(f), 1e-12 * fmax) << "rbc2 is at its reference";
+
+  ASSERT_EQ(lbib_mesh_set_reference(s, rbc2, P.data(), int64_t(P.size())), LBIB_OK);
+  EXPECT_EQ(sharers(s, user), 2);
+  ASSERT_EQ(lbib_mesh_remove(s, rbc2), LBIB_OK);
+  EXPECT_EQ(sharers(s, user), 1);
+  EXPECT_EQ(model_forces(s, user), Fuser);
 }
 
 }  // namespace

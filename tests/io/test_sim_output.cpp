@@ -107,6 +107,62 @@ TEST(Checkpoint, RestartIsBitIdentical) {
   lbib_sim_destroy(resumed);
 }
 
+// Meshes that share one copy of the reference data still do after a load (the
+// checkpoint holds each mesh's reference coordinates; equal bits are found again),
+// and the resumed run is the straight one to the bit.
+TEST(Checkpoint, SharedReferencesStaySharedAfterALoad) {
+  const std::string path = temp_dir() + "/shared.lbchk";
+  auto scene = [](lbib_sim* s, std::vector<int32_t>& ids) {
+    const double g[3] = {2e-6, 0, 0};
+    ASSERT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, g), LBIB_OK);
+    const double ca[3] = {6.1, 8.2, 7.9}, cb[3] = {18.3, 7.7, 8.4};
+    int32_t a = 0, b = 0, c = 0;
+    ASSERT_EQ(lbib_mesh_add_sphere(s, ca, 3.0, 2, &a), LBIB_OK);
+    ASSERT_EQ(lbib_mesh_add_sphere(s, cb, 3.0, 2, &b), LBIB_OK);
+    // the same sphere by hand (reference = its positions: its own copy)
+    int64_t nv = 0, nt = 0;
+    lbib_mesh_get_size(s, a, &nv, &nt);
+    std::vector<double> x(size_t(3 * nv));
+    std::vector<int32_t> t(size_t(3 * nt));
+    lbib_mesh_copy_positions(s, a, x.data(), 3 * nv);
+    lbib_mesh_copy_triangles(s, a, t.data(), 3 * nt);
+    for (size_t i = 2; i < x.size(); i += 3) x[i] += 0.5;
+    ASSERT_EQ(lbib_mesh_add(s, x.data(), nv, t.data(), nt, &c), LBIB_OK);
+    ids = {a, b, c};
+    for (int32_t id : ids) {
+      ASSERT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_SKALAK), LBIB_OK);
+      ASSERT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_KS, 5e-3), LBIB_OK);
+      ASSERT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_KB, 1e-4), LBIB_OK);
+      ASSERT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_KV, 0.1), LBIB_OK);
+    }
+  };
+  auto sharers = [](lbib_sim* s, const std::vector<int32_t>& ids) {
+    std::vector<double> n;
+    for (int32_t id : ids) {
+      double v = -1;
+      EXPECT_EQ(lbib_mesh_get_real(s, id, LBIB_MESH_REFERENCE_SHARERS, &v), LBIB_OK);
+      n.push_back(v);
+    }
+    return n;
+  };
+  Sim straight(24, 16, 16), first(24, 16, 16);
+  std::vector<int32_t> ids;
+  scene(straight, ids);
+  scene(first, ids);
+  EXPECT_EQ(sharers(first, ids), (std::vector<double>{2, 2, 1}));
+  ASSERT_EQ(lbib_sim_step(straight, 12), LBIB_OK) << lbib_last_error();
+  ASSERT_EQ(lbib_sim_step(first, 6), LBIB_OK);
+  ASSERT_EQ(lbib_checkpoint_save(first, path.c_str()), LBIB_OK) << lbib_last_error();
+  lbib_sim* resumed = nullptr;
+  ASSERT_EQ(lbib_checkpoint_load(&resumed, path.c_str()), LBIB_OK) << lbib_last_error();
+  EXPECT_EQ(sharers(resumed, ids), (std::vector<double>{2, 2, 1}));
+  ASSERT_EQ(lbib_sim_step(resumed, 6), LBIB_OK);
+  const auto a = state(straight), b = state(resumed);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+  lbib_sim_destroy(resumed);
+}
+
 std::string slurp(const std::string& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});

@@ -623,6 +623,56 @@ TEST(Membrane, SetReferenceChangesTheStressFreeShape) {
       << "a refused reference changes nothing";
 }
 
+// Cells of one type read one copy of the reference data: a membrane made by
+// sharing_reference() computes with the other's data, and set_reference() on either
+// gives that one a copy of its own (copy on write) and leaves the other alone.
+TEST(Membrane, SharedReferenceIsReadNotCopiedAndSetReferenceUnshares) {
+  const Shapes s = random_shapes(9);
+  const Moduli all{StrainLaw::Skalak, 0.7, 5.0, 0.3, 2.0, 1.5};
+  Membrane a(s.ref);
+  a.set_moduli(all);
+  Membrane b = Membrane::sharing_reference(a);
+  EXPECT_TRUE(b.shares_reference_with(a));
+  EXPECT_FALSE(b.active()) << "a sharer starts without moduli";
+  b.set_moduli(all);
+  const std::vector<double> Fa = forces(a, s.cur);
+  EXPECT_EQ(forces(b, s.cur), Fa);
+
+  // b's own reference: b computes as a fresh membrane of that reference, a as before
+  std::vector<double> ref2 = s.cur;
+  for (size_t i = 0; i < ref2.size(); ++i) ref2[i] += 0.02 * std::sin(double(i));
+  b.set_reference(ref2.data());
+  EXPECT_FALSE(b.shares_reference_with(a));
+  Membrane fresh(TriMesh{ref2, s.ref.tri});
+  fresh.set_moduli(all);
+  EXPECT_EQ(forces(b, s.cur), forces(fresh, s.cur));
+  EXPECT_EQ(forces(a, s.cur), Fa) << "set_reference of a sharer changed the other";
+  EXPECT_EQ(b.reference_volume(), fresh.reference_volume());
+
+  // set_reference_shared: back to a's data; refused for other triangles
+  Membrane c(TriMesh{ref2, s.ref.tri});
+  c.set_moduli(all);
+  c.set_reference_shared(a);
+  EXPECT_TRUE(c.shares_reference_with(a));
+  EXPECT_EQ(forces(c, s.cur), Fa);
+  TriMesh other = icosphere(std::vector<double>{0, 0, 0}.data(), 3.0, 1);
+  Membrane d(other);
+  EXPECT_THROW(d.set_reference_shared(a), Error);
+  EXPECT_EQ(d.topology().x, other.x) << "a refused set_reference_shared changes nothing";
+
+  // has_reference: bitwise, with the fingerprint as a filter only
+  const uint64_t fp = Membrane::fingerprint(s.ref.tri, s.ref.x);
+  EXPECT_TRUE(a.has_reference(s.ref.tri, s.ref.x, fp));
+  std::vector<double> x1 = s.ref.x;
+  x1[5] = std::nextafter(x1[5], 1e300);
+  EXPECT_NE(Membrane::fingerprint(s.ref.tri, x1), fp);
+  EXPECT_FALSE(a.has_reference(s.ref.tri, x1, Membrane::fingerprint(s.ref.tri, x1)));
+  EXPECT_FALSE(a.has_reference(s.ref.tri, x1, fp)) << "a matching fingerprint is not enough";
+  std::vector<int32_t> t1 = s.ref.tri;
+  std::swap(t1[0], t1[1]);
+  EXPECT_FALSE(a.has_reference(t1, s.ref.x, Membrane::fingerprint(t1, s.ref.x)));
+}
+
 TEST(Membrane, RefusesBadModuli) {
   const Shapes s = random_shapes(1);
   Membrane mem(s.ref);

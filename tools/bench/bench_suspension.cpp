@@ -52,12 +52,16 @@ struct Config {
   Moduli moduli = kFull;
   int64_t guard_interval = 100;
   int64_t membrane_interval = 1;  // LBIB_OPT_MEMBRANE_INTERVAL (an option; the target is at 1)
+  // Each cell's reference set to its own positions: one copy of the reference data
+  // per cell (as for cells of different shapes) instead of one shared by all.
+  bool own_reference = false;
 };
 
 struct Parts {
   double step = 0, forces = 0, spread = 0, fluid = 0, interp = 0, guards = 0;  // seconds per step
   int64_t cells = 0, nodes = 0, lattice = 0;
   double fraction = 0;
+  double copies = 0;  // copies of the reference data (Σ 1/LBIB_MESH_REFERENCE_SHARERS)
   // the process's huge pages before the scene was built and while it stepped (the
   // bandwidth test's 512 MB of copy buffers and what the allocator kept of earlier
   // scenes come before; a scene's lattice buffers, ~90 MB at 64³, should all add)
@@ -122,6 +126,7 @@ lbib_sim* build(const Config& c, Parts& info) {
   check(lbib_mesh_remove(s, probe), "remove");
   const int layers = c.layers > 0 ? c.layers : auto_layers(c, vol, n_side);
   const double dz = double(c.N) / layers;
+  std::vector<int32_t> ids;
   for (int l = 0; l < layers; ++l)
     for (int j = 0; j < n_side; ++j)
       for (int i = 0; i < n_side; ++i) {
@@ -130,13 +135,24 @@ lbib_sim* build(const Config& c, Parts& info) {
                                dx * (j + 0.5) + shift - 0.11 * ((i + l) % 2), dz * (l + 0.5) + 0.07 * ((j + l) % 3)};
         int32_t id = 0;
         check(lbib_mesh_add_rbc(s, ctr, c.R, c.subdivisions, &id), "add_rbc");
-        set_moduli(s, id, c.moduli);
         int64_t nv = 0;
         check(lbib_mesh_get_size(s, id, &nv, nullptr), "size");
+        if (c.own_reference) {
+          std::vector<double> x(size_t(3 * nv));
+          check(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), "positions");
+          check(lbib_mesh_set_reference(s, id, x.data(), 3 * nv), "reference");
+        }
+        set_moduli(s, id, c.moduli);
+        ids.push_back(id);
         info.nodes += nv;
         ++info.cells;
       }
   info.fraction = double(info.cells) * vol / double(info.lattice);
+  for (int32_t id : ids) {
+    double sharers = 0;
+    check(lbib_mesh_get_real(s, id, LBIB_MESH_REFERENCE_SHARERS, &sharers), "sharers");
+    info.copies += 1.0 / sharers;
+  }
   return s;
 }
 
@@ -161,6 +177,7 @@ Parts measure(const Config& c, int steps, int reps) {
   best.nodes = info.nodes;
   best.lattice = info.lattice;
   best.fraction = info.fraction;
+  best.copies = info.copies;
   return best;
 }
 
@@ -239,8 +256,10 @@ int main(int argc, char** argv) {
     }
   }
   const Parts& p2 = rows[0];
-  std::printf("\nsuspension: %lld cells, %lld nodes (%.3f per lattice cell), volume fraction %.1f %%\n",
-              (long long)p2.cells, (long long)p2.nodes, double(p2.nodes) / double(p2.lattice), 100.0 * p2.fraction);
+  std::printf("\nsuspension: %lld cells, %lld nodes (%.3f per lattice cell), volume fraction %.1f %%; %.0f "
+              "shared cop%s of the reference data\n",
+              (long long)p2.cells, (long long)p2.nodes, double(p2.nodes) / double(p2.lattice), 100.0 * p2.fraction,
+              p2.copies, std::lround(p2.copies) == 1 ? "y" : "ies");
   std::printf("roofline: fluid part against copy bandwidth / bytes per update; IBM share = (forces + spread + "
               "interp) / fluid\n\n");
 
@@ -276,6 +295,19 @@ int main(int argc, char** argv) {
     const double v = t.m.model == LBIB_MODEL_NONE ? p.forces : p.forces - none;
     if (t.m.model == LBIB_MODEL_NONE) none = p.forces;
     std::printf("  %-22s %10.3f %12.1f\n", t.name, 1e3 * v, 1e9 * v / double(p.nodes));
+  }
+
+  // Reference data: one copy shared by the cells of one shape (the generators'
+  // default) or one per cell. The forces read it every step; shared, it stays in
+  // the caches, one per cell, it comes from memory.
+  std::printf("\nreference data of the membranes (phi2): one copy for all cells or one per cell\n");
+  std::printf("  %-22s %8s %10s %12s %8s\n", "", "copies", "forces ms", "ns/node", "step ms");
+  for (const bool own : {false, true}) {
+    Config c = base;
+    c.own_reference = own;
+    const Parts p = measure(c, steps, reps);
+    std::printf("  %-22s %8.0f %10.3f %12.1f %8.3f\n", own ? "one per cell" : "shared", p.copies,
+                1e3 * p.forces, 1e9 * p.forces / double(p.nodes), 1e3 * p.step);
   }
 
   // Cost growth of the IBM + membrane time.

@@ -121,6 +121,7 @@ const LBIB_MESH_VOLUME_DRIFT = Int32(24)
 const LBIB_MESH_AREA_DRIFT = Int32(25)
 const LBIB_MESH_MAX_STRETCH = Int32(26)
 const LBIB_MESH_MIN_AREA_RATIO = Int32(27)
+const LBIB_MESH_REFERENCE_SHARERS = Int32(28)
 
 # enum lbib_model
 const LBIB_MODEL_NONE = Int32(0)
@@ -634,6 +635,13 @@ end
 Sets the reference (stress-free) shape of a surface mesh, xyz [in] 3*nverts
 finite doubles with the mesh's topology: a cell can start deformed, a capsule
 pre-inflated. Also resets the reference dihedral angles, V0 and A0.
+Meshes with the same triangles and bitwise the same reference coordinates read one
+shared copy of the reference data (~370 bytes per vertex, ~220 of which the
+membrane forces read every step): for many cells of one type, give each the same
+array (the shape around the origin, say: only the shape matters, not where it is
+or how it is turned). The results are the same bits either way. The generators
+(lbib_mesh_add_sphere, _rbc, _ellipsoid) do this themselves: their reference is
+the generated shape around the origin. LBIB_MESH_REFERENCE_SHARERS counts sharers.
 Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle).
 """
 function lbib_mesh_set_reference(sim, id, xyz, len)
