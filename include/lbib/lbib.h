@@ -371,7 +371,10 @@ LBIB_API int32_t lbib_mesh_add(lbib_sim *sim, const double *xyz, int64_t nverts,
 
 /* Adds an icosphere of 10*4^k + 2 vertices (k = subdivisions, 0..9; k = 3 gives
  * 642) with its vertices on the sphere of the given centre and radius (> 0).
- * Otherwise as lbib_mesh_add. Returns LBIB_OK, LBIB_EINVAL. */
+ * Otherwise as lbib_mesh_add, except that the reference shape is the same surface
+ * around the origin (the same stress-free shape; all cells a generator makes with
+ * one size share one copy of it, see lbib_mesh_set_reference); so for
+ * lbib_mesh_add_rbc and lbib_mesh_add_ellipsoid. Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_add_sphere(lbib_sim *sim, const double centre[3], double radius,
                                       int32_t subdivisions, int32_t *out_id);
 
@@ -398,9 +401,9 @@ LBIB_API int32_t lbib_mesh_load(lbib_sim *sim, const char *path, int32_t *out_id
  * finite doubles with the mesh's topology: a cell can start deformed, a capsule
  * pre-inflated. Also resets the reference dihedral angles, V0 and A0.
  * Meshes with the same triangles and bitwise the same reference coordinates read one
- * shared copy of the reference data (~370 bytes per vertex, ~220 of which the
- * membrane forces read every step): for many cells of one type, give each the same
- * array (the shape around the origin, say: only the shape matters, not where it is
+ * shared copy of the reference data (~370 bytes per vertex, of which every force
+ * evaluation reads up to ~220, with strain and bending on): for many cells of one
+ * type, give each the same array (the shape around the origin, say: only the shape matters, not where it is
  * or how it is turned). The results are the same bits either way. The generators
  * (lbib_mesh_add_sphere, _rbc, _ellipsoid) do this themselves: their reference is
  * the generated shape around the origin. LBIB_MESH_REFERENCE_SHARERS counts sharers.

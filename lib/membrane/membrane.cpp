@@ -807,11 +807,17 @@ bool Membrane::has_reference(const std::vector<int32_t>& tri, const std::vector<
 }
 
 uint64_t Membrane::fingerprint(const std::vector<int32_t>& tri, const std::vector<double>& xref) {
-  // FNV-1a over the bytes of both arrays (a filter before the comparison, not a proof)
+  // FNV-1a over 8-byte words of both arrays, the last word zero-padded (a filter
+  // before the bitwise comparison, not a proof of equality)
   uint64_t h = 14695981039346656037ull;
   auto mix = [&h](const void* data, size_t bytes) {
     const auto* b = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < bytes; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    for (size_t i = 0; i < bytes; i += 8) {
+      uint64_t w = 0;
+      std::memcpy(&w, b + i, std::min<size_t>(8, bytes - i));
+      h = (h ^ w) * 1099511628211ull;
+      h ^= h >> 29;
+    }
   };
   const uint64_t nt = tri.size(), nx = xref.size();
   mix(&nt, sizeof nt);

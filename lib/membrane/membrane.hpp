@@ -115,6 +115,10 @@ class Membrane {
   bool has_reference(const std::vector<int32_t>& tri, const std::vector<double>& xref,
                      uint64_t fp) const;
   static uint64_t fingerprint(const std::vector<int32_t>& tri, const std::vector<double>& xref);
+  uint64_t reference_fingerprint() const { return shape_->fingerprint; }
+  // Membranes holding this one's reference data, itself included (the owners of
+  // membranes, the meshes of a simulation, hold no other copies of them).
+  int64_t reference_users() const { return static_cast<int64_t>(shape_.use_count()); }
 
  private:
   struct Reference {
@@ -127,7 +131,7 @@ class Membrane {
   };
   // Topology and reference data, immutable once built. Membranes made by
   // sharing_reference() hold the same Shape, so cells of one type read one copy
-  // (~370 bytes per vertex, ~220 of which add_forces reads at every call). set_reference()
+  // (~370 bytes per vertex; add_forces reads up to ~220 of them at every call). set_reference()
   // builds a new Shape for this membrane only.
   struct Shape {
     TriMesh ref;  // positions = the reference shape

@@ -237,6 +237,7 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     }
     if (id < 1 || id >= s.next_mesh_id_ || s.meshes_.count(id)) bad("mesh id");
     s.meshes_.emplace(id, std::move(m));
+    s.index_reference(id, true);
   }
   if (s.force_field_active() != !s.force_.empty()) bad("force field presence");
   s.last_body_ = {last_body[0], last_body[1], last_body[2]};

@@ -569,7 +569,7 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, co
     if (reference && reference->size() != x.size())
       fail(LBIB_EINVAL, "the reference shape holds ", reference->size(), " values, the mesh ", x.size());
     m.membrane = make_membrane(tri, reference ? *reference : x);
-    m.volume0 = m.membrane->reference_volume();
+    m.volume0 = membrane::enclosed_volume(membrane::TriMesh{{}, tri}, x.data());  // as added, not the reference's
   }
   m.anchor = x;
   m.order = spatial_order(x);
@@ -581,6 +581,7 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, co
   const int32_t id = next_mesh_id_++;
   const bool was_active = force_field_active();
   meshes_.emplace(id, std::move(m));
+  index_reference(id, true);
   if (!was_active && step_ == 0) refresh_static_force();
   if (!was_active && step_ > 0) {
     // Keep the output semantics "force of the last step": uniform body force until the next step.
@@ -599,11 +600,28 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, co
 const membrane::Membrane* Simulation::same_reference(const std::vector<int32_t>& tri,
                                                      const std::vector<double>& xref, const Mesh* except) const {
   const uint64_t fp = membrane::Membrane::fingerprint(tri, xref);
-  for (const auto& kv : meshes_) {
-    const Mesh& o = kv.second;
-    if (&o != except && o.membrane && o.membrane->has_reference(tri, xref, fp)) return o.membrane.get();
+  const auto range = by_reference_.equal_range(fp);
+  for (auto it = range.first; it != range.second; ++it) {
+    const Mesh& o = meshes_.at(it->second);
+    if (&o != except && o.membrane->has_reference(tri, xref, fp)) return o.membrane.get();
   }
   return nullptr;
+}
+
+void Simulation::index_reference(int32_t id, bool insert) {
+  const Mesh& m = meshes_.at(id);
+  if (!m.membrane) return;
+  const uint64_t fp = m.membrane->reference_fingerprint();
+  if (insert) {
+    by_reference_.emplace(fp, id);
+    return;
+  }
+  const auto range = by_reference_.equal_range(fp);
+  for (auto it = range.first; it != range.second; ++it)
+    if (it->second == id) {
+      by_reference_.erase(it);
+      return;
+    }
 }
 
 std::unique_ptr<membrane::Membrane> Simulation::make_membrane(const std::vector<int32_t>& tri,
@@ -628,6 +646,7 @@ const Mesh& Simulation::mesh(int32_t id) const {
 void Simulation::remove_mesh(int32_t id) {
   host_changed_state();
   mesh(id);
+  index_reference(id, false);
   meshes_.erase(id);
   force_incremental_ = false;
   if (!force_field_active()) force_.clear();
@@ -721,13 +740,7 @@ double Simulation::get_mesh_real(int32_t id, int key) const {
     case LBIB_MESH_ENERGY_AREA: return m.model >= Model::Skalak ? energies().area : 0.0;
     case LBIB_MESH_REF_VOLUME: return m.membrane ? m.membrane->reference_volume() : 0.0;
     case LBIB_MESH_REF_AREA: return m.membrane ? m.membrane->reference_area() : 0.0;
-    case LBIB_MESH_REFERENCE_SHARERS: {
-      if (!m.membrane) return 0.0;
-      int64_t count = 0;
-      for (const auto& kv : meshes_)
-        if (kv.second.membrane && kv.second.membrane->shares_reference_with(*m.membrane)) ++count;
-      return double(count);
-    }
+    case LBIB_MESH_REFERENCE_SHARERS: return m.membrane ? double(m.membrane->reference_users()) : 0.0;
     case LBIB_MESH_EDGE_MEAN:
     case LBIB_MESH_EDGE_MAX: {
       double sum = 0, mx = 0;
@@ -809,10 +822,15 @@ void Simulation::set_mesh_reference(int32_t id, const double* x, int64_t len) {
   check_length("reference buffer", len, 3 * m.nodes());
   try {
     const std::vector<double> xv(x, x + len);
-    if (const membrane::Membrane* o = same_reference(m.tri, xv, &m))
-      m.membrane->set_reference_shared(*o);
+    const membrane::Membrane* o = same_reference(m.tri, xv, &m);
+    std::unique_ptr<membrane::Membrane> next = std::make_unique<membrane::Membrane>(*m.membrane);
+    if (o)
+      next->set_reference_shared(*o);
     else
-      m.membrane->set_reference(x);
+      next->set_reference(x);
+    index_reference(id, false);
+    m.membrane = std::move(next);
+    index_reference(id, true);
   } catch (const Error& e) {
     fail(e.status(), "mesh ", id, ": ", e.what());
   }

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -159,6 +160,11 @@ class Simulation {
                                            const Mesh* except) const;
   std::unique_ptr<membrane::Membrane> make_membrane(const std::vector<int32_t>& tri,
                                                     const std::vector<double>& xref) const;
+  // Mesh ids by the fingerprint of their reference (meshes with a membrane), so that
+  // finding a mesh to share with costs O(1) with many meshes; kept by add_mesh,
+  // remove_mesh, set_mesh_reference and load_checkpoint (index_reference).
+  std::unordered_multimap<uint64_t, int32_t> by_reference_;
+  void index_reference(int32_t id, bool insert);
   void touch() { ++generation_; }
   void refuse_after_start(const char* what) const;
   bool force_field_active() const;

@@ -311,17 +311,28 @@ TEST(MeshApi, CellsOfOneShapeShareOneCopyOfTheReference) {
   bad[4] = std::nan("");
   EXPECT_EQ(lbib_mesh_set_reference(s, rbc2, bad.data(), int64_t(bad.size())), LBIB_EINVAL);
   EXPECT_EQ(sharers(s, rbc2), 2);
+  EXPECT_EQ(model_forces(s, rbc2), Fuser);
   ASSERT_EQ(lbib_mesh_set_reference(s, rbc2, Pd.data(), int64_t(Pd.size())), LBIB_OK);
   EXPECT_EQ(sharers(s, user), 1);
   EXPECT_EQ(sharers(s, rbc2), 1);
   EXPECT_EQ(model_forces(s, user), Fuser) << "user's reference moved with rbc2's";
   for (double f : model_forces(s, rbc2)) EXPECT_LE(std::fabs(f), 1e-12 * fmax) << "rbc2 is at its reference";
 
+  // Removing either sharer leaves the other's data: the one that joined, then the
+  // one whose copy was shared.
   ASSERT_EQ(lbib_mesh_set_reference(s, rbc2, P.data(), int64_t(P.size())), LBIB_OK);
   EXPECT_EQ(sharers(s, user), 2);
   ASSERT_EQ(lbib_mesh_remove(s, rbc2), LBIB_OK);
   EXPECT_EQ(sharers(s, user), 1);
   EXPECT_EQ(model_forces(s, user), Fuser);
+  int32_t again = 0;
+  ASSERT_EQ(lbib_mesh_add(s, P.data(), int64_t(P.size() / 3), tri.data(), nt, &again), LBIB_OK);
+  EXPECT_EQ(sharers(s, again), 2) << "a mesh added with user's reference coordinates";
+  all_moduli(s, again);
+  ASSERT_EQ(lbib_mesh_set_positions(s, again, Pd.data(), int64_t(Pd.size())), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_remove(s, user), LBIB_OK);
+  EXPECT_EQ(sharers(s, again), 1);
+  EXPECT_EQ(model_forces(s, again), Fuser);
 }
 
 }  // namespace

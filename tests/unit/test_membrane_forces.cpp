@@ -671,6 +671,30 @@ TEST(Membrane, SharedReferenceIsReadNotCopiedAndSetReferenceUnshares) {
   std::vector<int32_t> t1 = s.ref.tri;
   std::swap(t1[0], t1[1]);
   EXPECT_FALSE(a.has_reference(t1, s.ref.x, Membrane::fingerprint(t1, s.ref.x)));
+  // bits, not values: a reference with +0.0 where the other has −0.0 is another one
+  TriMesh zero = s.ref;
+  zero.x[3] = 0.0;
+  Membrane z(zero);
+  std::vector<double> negz = zero.x;
+  negz[3] = -0.0;
+  ASSERT_TRUE(negz == zero.x) << "equal as values";
+  EXPECT_FALSE(z.has_reference(zero.tri, negz, Membrane::fingerprint(zero.tri, negz)));
+  EXPECT_FALSE(z.has_reference(zero.tri, negz, Membrane::fingerprint(zero.tri, zero.x)));
+  EXPECT_TRUE(z.has_reference(zero.tri, zero.x, Membrane::fingerprint(zero.tri, zero.x)));
+
+  // κV > 0 refuses another's reference of non-positive volume, and changes nothing
+  TriMesh inv = s.ref;  // inside out: V0 < 0
+  for (size_t t = 0; t < inv.tri.size(); t += 3) std::swap(inv.tri[t + 1], inv.tri[t + 2]);
+  Membrane neg(inv);
+  ASSERT_LT(neg.reference_volume(), 0.0);
+  TriMesh mirrored = inv;  // the same triangles, mirrored: V0 > 0
+  for (size_t i = 0; i < mirrored.x.size(); i += 3) mirrored.x[i] = -mirrored.x[i];
+  Membrane pos(mirrored);
+  pos.set_moduli(Moduli{StrainLaw::None, 0, 0, 0, 2.0, 0});
+  const std::vector<double> Fpos = forces(pos, s.cur);
+  EXPECT_THROW(pos.set_reference_shared(neg), Error);
+  EXPECT_FALSE(pos.shares_reference_with(neg));
+  EXPECT_EQ(forces(pos, s.cur), Fpos);
 }
 
 TEST(Membrane, RefusesBadModuli) {

@@ -6,6 +6,8 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -43,6 +45,36 @@ inline HugePages huge_pages() {
   }
   std::fclose(f);
   return h;
+}
+
+// Share of [p, p + bytes) on transparent huge pages, from /proc/self/smaps: the
+// AnonHugePages of every mapping the range overlaps, counted in proportion to the
+// overlap (a mapping's huge pages are not located within it; a buffer that is a
+// mapping of its own, as the lattice buffers are, is counted exactly). −1 if the
+// file cannot be read. A figure taken on small pages shows itself by this.
+inline double huge_page_share(const void* p, size_t bytes) {
+  FILE* f = std::fopen("/proc/self/smaps", "r");
+  if (!f || bytes == 0) {
+    if (f) std::fclose(f);
+    return -1.0;
+  }
+  const auto lo = reinterpret_cast<uintptr_t>(p), hi = lo + bytes;
+  char line[512];
+  uintptr_t a = 0, b = 0;
+  double huge = 0.0;
+  while (std::fgets(line, sizeof line, f)) {
+    unsigned long x0 = 0, x1 = 0;
+    long kb = 0;
+    if (std::sscanf(line, "%lx-%lx ", &x0, &x1) == 2) {
+      a = x0;
+      b = x1;
+    } else if (std::sscanf(line, "AnonHugePages: %ld kB", &kb) == 1 && b > lo && a < hi && b > a) {
+      const double overlap = double(std::min(b, hi) - std::max(a, lo)) / double(b - a);
+      huge += overlap * double(kb) * 1024.0;
+    }
+  }
+  std::fclose(f);
+  return std::min(1.0, huge / double(bytes));
 }
 
 inline double load_average() {

@@ -1,7 +1,9 @@
 // Fluid-step throughput against the machine's memory bandwidth, measured in the
 // same run. One table, one row per case:
 //   case (geometry, collision, precision), threads, MLUPS, bytes per cell update,
-//   copy bandwidth, fraction of roofline, memory per cell
+//   copy bandwidth, fraction of roofline, memory per cell, share of the population
+//   buffer on huge pages (small pages cost the step ~1.3-1.7x here: a row that
+//   got none shows itself)
 // Roofline MLUPS = copy bandwidth / (2 · 19 · sizeof(real)): every population is
 // read once and written once per update (STREAM's counting). The AA step writes
 // only lines it has just read, so it pays no write-allocate; the copy uses
@@ -98,12 +100,14 @@ double run_reference(int64_t N, int steps, double& share, double& cpu_mlups) {
 struct Row {
   std::string name;
   int threads;
-  double mlups, bytes, bw, roof, mem, share, cpu_mlups;
+  double mlups, bytes, bw, roof, mem, share, cpu_mlups, huge;
 };
 
 void print(const Row& r) {
-  std::printf("%-28s %7d %9.1f %10.0f %10.2f %8.1f%% %10.0f %6.0f%% %9.1f\n", r.name.c_str(), r.threads, r.mlups,
-              r.bytes, r.bw / 1e9, 100.0 * r.roof, r.mem, 100.0 * r.share, r.cpu_mlups);
+  char huge[16] = "     -";  // not measured (the reference kernel's buffers)
+  if (r.huge >= 0) std::snprintf(huge, sizeof huge, "%5.0f%%", 100.0 * r.huge);
+  std::printf("%-28s %7d %9.1f %10.0f %10.2f %8.1f%% %10.0f %6.0f%% %9.1f %s\n", r.name.c_str(), r.threads, r.mlups,
+              r.bytes, r.bw / 1e9, 100.0 * r.roof, r.mem, 100.0 * r.share, r.cpu_mlups, huge);
   std::fflush(stdout);
 }
 
@@ -125,8 +129,8 @@ int main(int argc, char** argv) {
               "MLUPS/cpu: cells / (least CPU time of a step / threads), the rate while the threads ran (at 2\n"
               "threads it also counts OpenMP's spin-waiting, so it reads low there too)\n\n",
               load_average(), omp_get_num_procs());
-  std::printf("%-28s %7s %9s %10s %10s %9s %10s %7s %9s\n", "case", "threads", "MLUPS", "bytes/LUP", "copy GB/s",
-              "roofline", "bytes/cell", "cpu", "MLUPS/cpu");
+  std::printf("%-28s %7s %9s %10s %10s %9s %10s %7s %9s %6s\n", "case", "threads", "MLUPS", "bytes/LUP", "copy GB/s",
+              "roofline", "bytes/cell", "cpu", "MLUPS/cpu", "huge");
   std::vector<Row> rows;
   auto block = [&](auto real, Collision coll) {
     using Real = decltype(real);
@@ -160,6 +164,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 4; ++i)
       for (int t = 1; t <= maxt; ++t) {
         const double mlups = double(fl[size_t(i)]->fluid_cells()) / best[i][t - 1] / 1e6;
+        const auto& pop = fl[size_t(i)]->populations();
         const std::string name = std::string(geometry_name(geos[i])) + (coll == Collision::TRT ? "-trt" : "-mrt") +
                                  (sizeof(Real) == 8 ? "-double" : "-float");
         Row row{name,
@@ -170,7 +175,8 @@ int main(int argc, char** argv) {
                 mlups / (bw[i][t - 1] / bytes / 1e6),
                 fl[size_t(i)]->bytes_per_cell(),
                 share[i][t - 1],
-                double(fl[size_t(i)]->fluid_cells()) / cpu_best[i][t - 1] / 1e6};
+                double(fl[size_t(i)]->fluid_cells()) / cpu_best[i][t - 1] / 1e6,
+                huge_page_share(pop.data(), pop.size() * sizeof(Real))};
         print(row);
         rows.push_back(row);
       }
@@ -184,8 +190,8 @@ int main(int argc, char** argv) {
     double share = 0.0, cm = 0.0;
     const double m = run_reference<double>(N, 3, share, cm);
     print({"reference-periodic-trt-double", 1, m, 304.0, bw, m / (bw / 304.0 / 1e6),
-           double((N + 2) * (N + 2) * (N + 2)) * 2 * 19 * 8 / double(N * N * N), share, cm});
-    rows.push_back({"reference", 1, m, 304, bw, 0, 0, share, cm});
+           double((N + 2) * (N + 2) * (N + 2)) * 2 * 19 * 8 / double(N * N * N), share, cm, -1.0});
+    rows.push_back({"reference", 1, m, 304, bw, 0, 0, share, cm, -1.0});
   }
   auto find = [&](const std::string& name, int t) -> const Row* {
     for (const Row& r : rows)
