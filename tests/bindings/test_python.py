@@ -252,6 +252,21 @@ def test_meshes_and_keys(tmp_path):
         assert sim.mesh(pts.id) == pts
 
 
+def test_cells_of_one_shape_share_their_reference():
+    # The generators' cells of one size share one copy of the reference data; a mesh
+    # whose reference coordinates are bitwise another's joins it (lbib_mesh_set_reference).
+    with lbib.Sim((16, 16, 16)) as sim:
+        a = sim.add_rbc((5, 5, 8), 3.0, 1)
+        b = sim.add_rbc((11, 11, 8), 3.0, 1)
+        c = sim.add_rbc((8, 8, 8), 2.5, 1)
+        assert [m.get("reference_sharers") for m in (a, b, c)] == [2, 2, 1]
+        b.set_reference(a.positions)  # b's own reference now: around a's centre
+        assert [m.get("reference_sharers") for m in (a, b)] == [1, 1]
+        d = sim.add_mesh(a.positions, a.triangles)  # reference = these positions = b's
+        assert [m.get("reference_sharers") for m in (b, d)] == [2, 2]
+        assert sim.add_mesh([[3.0, 4.0, 5.0]]).get("reference_sharers") == 0
+
+
 # ---------------------------------------------------------------------------------
 # Errors: every refusal raises its subclass with the library's message, changes nothing
 # ---------------------------------------------------------------------------------
