@@ -383,7 +383,8 @@ void Fluid<Real>::moments(int64_t cell, const double F[3], double& rho, double u
   double m, j[3];
   moment_sums(fv, m, j[0], j[1], j[2]);
   rho = 1.0 + m;
-  for (int a = 0; a < 3; ++a) u[a] = (j[a] + 0.5 * F[a]) / rho;
+  const double ir = 1.0 / rho;  // one division, as the row passes (the same bits)
+  for (int a = 0; a < 3; ++a) u[a] = (j[a] + 0.5 * F[a]) * ir;
 }
 
 namespace {
@@ -413,9 +414,10 @@ void row_moments_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, 
     }                                                                                        \
     if constexpr (WantRho) rho_out[x] = rho;                                                 \
     if constexpr (WantU) {                                                                   \
-      u[3 * (x)] = (j0 + 0.5 * F0) / rho;                                                    \
-      u[3 * (x) + 1] = (j1 + 0.5 * F1) / rho;                                                \
-      u[3 * (x) + 2] = (j2 + 0.5 * F2) / rho;                                                \
+      const double ir = 1.0 / rho;                                                           \
+      u[3 * (x)] = (j0 + 0.5 * F0) * ir;                                                     \
+      u[3 * (x) + 1] = (j1 + 0.5 * F1) * ir;                                                 \
+      u[3 * (x) + 2] = (j2 + 0.5 * F2) * ir;                                                 \
     }                                                                                        \
   }
   // As in the step: a read prefetch of each stream 8 lines ahead before every line

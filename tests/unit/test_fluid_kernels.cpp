@@ -179,6 +179,28 @@ void compare(Collision c, double tol) {
         const double d = p.max_diff(exact);
         const std::string what = s.name + ", " + std::to_string(steps) + " steps, " + std::to_string(threads) + " threads";
         EXPECT_LE(d, tol) << what;
+        // Density and velocity (half-force shift) of every fluid cell against the
+        // reference's: the sums run in other orders (a tree against a chain, and one
+        // division against three), so the bound is the summation error of 19 terms
+        // each way, 2 γ_18 Σ|f|, plus what the populations differ by (d each), over ρ,
+        // plus the roundings of the quotient.
+        {
+          const double eps = std::numeric_limits<double>::epsilon(), g18 = 18 * eps / (1 - 18 * eps);
+          double worst = 0;
+          for (int64_t c = 0; c < p.opt.grid().cells(); ++c) {
+            if (!p.opt.is_fluid(c)) continue;
+            const double* F = p.force.empty() ? p.body : &p.force[size_t(3 * c)];
+            double r1, u1[3], r2, u2[3], fa = 0;
+            p.opt.moments(c, F, r1, u1);
+            p.ref.moments(c, F, r2, u2);
+            for (int q = 0; q < d3q19::Q; ++q) fa += std::fabs(double(p.ref.population(c, q)));
+            const double dm = 2 * g18 * fa + d3q19::Q * d;
+            worst = std::max(worst, std::fabs(r1 - r2) / dm);
+            for (int a = 0; a < 3; ++a)
+              worst = std::max(worst, std::fabs(u1[a] - u2[a]) / (dm / r2 + 4 * eps * std::fabs(u2[a])));
+          }
+          EXPECT_LE(worst, 1.0) << what << ": moments beyond their round-off bound";
+        }
         EXPECT_EQ(p.opt.parity(), steps & 1);
         double m1, p1[3], m2, p2[3];
         p.opt.totals(m1, p1);
