@@ -771,24 +771,24 @@ Membrane::Reference Membrane::compute_reference(const Shape& S, const double* xr
 
 void Membrane::set_reference(const double* xref) {
   if (xref == nullptr) fail(LBIB_EINVAL, "set_reference: xref is NULL");
-  Reference r = compute_reference(*shape_, xref);
-  if (moduli_.kv > 0 && !(r.volume > 0))
-    fail(LBIB_EINVAL, "set_reference: the reference volume is ", r.volume,
-         ", but kv > 0 needs a positive one");
   auto sh = std::make_shared<Shape>(*shape_);  // the topology; the old one may be shared
-  sh->r = std::move(r);
+  sh->r = compute_reference(*shape_, xref);
   sh->ref.x.assign(xref, xref + 3 * nverts());
   sh->fingerprint = fingerprint(sh->ref.tri, sh->ref.x);
-  shape_ = std::move(sh);
+  adopt(std::move(sh));
 }
 
 void Membrane::set_reference_shared(const Membrane& other) {
   if (other.shape_->ref.tri != shape_->ref.tri || other.nverts() != nverts())
     fail(LBIB_EINVAL, "set_reference_shared: the other membrane has other triangles");
-  if (moduli_.kv > 0 && !(other.reference_volume() > 0))
-    fail(LBIB_EINVAL, "set_reference: the reference volume is ", other.reference_volume(),
+  adopt(other.shape_);
+}
+
+void Membrane::adopt(std::shared_ptr<const Shape> shape) {
+  if (moduli_.kv > 0 && !(shape->r.volume > 0))
+    fail(LBIB_EINVAL, "set_reference: the reference volume is ", shape->r.volume,
          ", but kv > 0 needs a positive one");
-  shape_ = other.shape_;
+  shape_ = std::move(shape);
 }
 
 Membrane Membrane::sharing_reference(const Membrane& other) {

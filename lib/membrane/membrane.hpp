@@ -131,8 +131,8 @@ class Membrane {
   };
   // Topology and reference data, immutable once built. Membranes made by
   // sharing_reference() hold the same Shape, so cells of one type read one copy
-  // (~370 bytes per vertex; add_forces reads up to ~220 of them at every call). set_reference()
-  // builds a new Shape for this membrane only.
+  // (~370 bytes per vertex; add_forces reads up to ~220 of them at every call).
+  // set_reference() builds a new Shape for this membrane only.
   struct Shape {
     TriMesh ref;  // positions = the reference shape
     // edges: T1 = (a, b, c) traverses a→b, T2 = (b, a, d)
@@ -144,6 +144,9 @@ class Membrane {
     uint64_t fingerprint = 0;  // of ref (triangles and coordinates)
   };
   static Reference compute_reference(const Shape& s, const double* xref);
+  // The reference both set_reference forms end in: refused (nothing changed) if κV > 0
+  // and its volume is not positive.
+  void adopt(std::shared_ptr<const Shape> shape);
 
   std::shared_ptr<const Shape> shape_;
   Moduli moduli_;

@@ -152,12 +152,13 @@ class Simulation {
     return fn(static_cast<const fluid::Fluid<double>&>(*fluid_d_));
   }
   Mesh& mesh_mut(int32_t id);
-  // The membrane of triangles tri with reference coordinates xref: sharing the
-  // reference data of a mesh (other than `except`) whose triangles and reference
-  // coordinates are bitwise these (its data are the bits a new copy would hold),
-  // else its own; null for none.
+  // The membrane of a mesh other than `except` whose triangles and reference
+  // coordinates are bitwise tri and xref (its reference data are the bits a new
+  // copy would hold), or null.
   const membrane::Membrane* same_reference(const std::vector<int32_t>& tri, const std::vector<double>& xref,
                                            const Mesh* except) const;
+  // A membrane of triangles tri and reference xref, without moduli: sharing the
+  // reference data of same_reference() where there is one, else with its own.
   std::unique_ptr<membrane::Membrane> make_membrane(const std::vector<int32_t>& tri,
                                                     const std::vector<double>& xref) const;
   // Mesh ids by the fingerprint of their reference (meshes with a membrane), so that
