@@ -58,59 +58,43 @@ template <int I, class T>
 using Each = T;
 
 // ρ − 1 and j = Σ c f of one cell's 19 shifted populations f (in double), in the
-// one order that moments() and the row passes share: pairwise sums, so that the
-// longest chain of dependent additions is 5 deep instead of 19 (the vectorised row
-// pass waited on those chains), and no zero terms (c = ±1 or 0: j_a is the sum
-// over the 5 links with c_a = +1 minus that over the 5 with c_a = −1).
-template <int... Q>
-struct Links {
-  static constexpr int idx[sizeof...(Q)] = {Q...};
-  static constexpr int n = sizeof...(Q);
-};
-// Σ f[L::idx[k]], k in [lo, hi), as a balanced tree.
-template <class L, int Lo, int Hi>
-inline __attribute__((always_inline)) double tree_sum(const double* f) {
-  if constexpr (Hi - Lo == 1) {
-    return f[L::idx[Lo]];
-  } else {
-    constexpr int mid = (Lo + Hi) / 2;
-    return tree_sum<L, Lo, mid>(f) + tree_sum<L, mid, Hi>(f);
+// one order that moments() and the row passes share. By opposite pairs (q, opp q):
+// s_k = f_q + f_opp and d_k = f_q − f_opp, then ρ − 1 = f_0 + Σ s_k and each j_a the
+// signed sum of the 5 d_k with c_a ≠ 0, as short trees: 39 additions (a sum per
+// moment over its links took 45), no zero terms, chains at most 5 deep (a 19-deep
+// chain kept the vectorised row pass waiting). In the row pass alone, L2-resident,
+// this form is 9–11 % faster than the sums per moment (which kept 7 partial trees
+// over the 19 values live and spilled more of them).
+// Pair k (1..9) is links 2k − 1 and 2k; the table below holds the c of each pair as
+// moment_sums() uses it, checked at compile time against the velocity set.
+constexpr bool moment_pairs_match() {
+  // coefficient of d_k in j_x, j_y, j_z as written in moment_sums()
+  constexpr int jx[10] = {0, 1, 0, 0, 1, 1, 1, 1, 0, 0};
+  constexpr int jy[10] = {0, 0, 1, 0, 1, -1, 0, 0, 1, 1};
+  constexpr int jz[10] = {0, 0, 0, 1, 0, 0, 1, -1, 1, -1};
+  for (int k = 1; k <= 9; ++k) {
+    const int q = 2 * k - 1;
+    if (opposite(q) != q + 1) return false;
+    if (cx[q] != jx[k] || cy[q] != jy[k] || cz[q] != jz[k]) return false;
   }
+  return cx[0] == 0 && cy[0] == 0 && cz[0] == 0;
 }
-using AllLinks = Links<0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18>;
-using XPlus = Links<1, 7, 9, 11, 13>;
-using XMinus = Links<2, 8, 10, 12, 14>;
-using YPlus = Links<3, 7, 10, 15, 17>;
-using YMinus = Links<4, 8, 9, 16, 18>;
-using ZPlus = Links<5, 11, 14, 15, 18>;
-using ZMinus = Links<6, 12, 13, 16, 17>;
-// L lists exactly the links q with c[q] == C, each once, in increasing order.
-template <class L, int C, const int (&c)[Q]>
-constexpr bool links_are() {
-  int k = 0;
-  for (int q = 0; q < Q; ++q)
-    if (c[q] == C && (k >= L::n || L::idx[k++] != q)) return false;
-  return k == L::n;
-}
-constexpr bool all_links() {
-  for (int q = 0; q < Q; ++q)
-    if (AllLinks::idx[q] != q) return false;
-  return AllLinks::n == Q;
-}
-static_assert(all_links() && links_are<XPlus, 1, cx>() && links_are<XMinus, -1, cx>() &&
-                  links_are<YPlus, 1, cy>() && links_are<YMinus, -1, cy>() && links_are<ZPlus, 1, cz>() &&
-                  links_are<ZMinus, -1, cz>(),
-              "d3q19 link lists");
-template <class L>
-inline __attribute__((always_inline)) double sum_of(const double* f) {
-  return tree_sum<L, 0, L::n>(f);
-}
+static_assert(moment_pairs_match(), "d3q19 pairs of moment_sums()");
 inline __attribute__((always_inline)) void moment_sums(const double* f, double& m, double& j0, double& j1,
                                                        double& j2) {
-  m = sum_of<AllLinks>(f);
-  j0 = sum_of<XPlus>(f) - sum_of<XMinus>(f);
-  j1 = sum_of<YPlus>(f) - sum_of<YMinus>(f);
-  j2 = sum_of<ZPlus>(f) - sum_of<ZMinus>(f);
+  const double s1 = f[1] + f[2], d1 = f[1] - f[2];      // ( 1,  0,  0)
+  const double s2 = f[3] + f[4], d2 = f[3] - f[4];      // ( 0,  1,  0)
+  const double s3 = f[5] + f[6], d3 = f[5] - f[6];      // ( 0,  0,  1)
+  const double s4 = f[7] + f[8], d4 = f[7] - f[8];      // ( 1,  1,  0)
+  const double s5 = f[9] + f[10], d5 = f[9] - f[10];    // ( 1, -1,  0)
+  const double s6 = f[11] + f[12], d6 = f[11] - f[12];  // ( 1,  0,  1)
+  const double s7 = f[13] + f[14], d7 = f[13] - f[14];  // ( 1,  0, -1)
+  const double s8 = f[15] + f[16], d8 = f[15] - f[16];  // ( 0,  1,  1)
+  const double s9 = f[17] + f[18], d9 = f[17] - f[18];  // ( 0,  1, -1)
+  m = (((f[0] + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))) + (s8 + s9);
+  j0 = ((d1 + d4) + (d5 + d6)) + d7;
+  j1 = ((d2 + d4) + (d8 - d5)) + d9;
+  j2 = ((d3 + d6) - d7) + (d8 - d9);
 }
 
 // Collision and streaming of the cells [x0, x1) of one row. pp_q + x is where
