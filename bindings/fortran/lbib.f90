@@ -69,6 +69,7 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_OPT_GUARD_MAX_NODE_SPEED = 15
   integer(c_int32_t), parameter :: LBIB_OPT_GUARD_MAX_STRETCH = 16
   integer(c_int32_t), parameter :: LBIB_OPT_MEMBRANE_INTERVAL = 17
+  integer(c_int32_t), parameter :: LBIB_OPT_SLAB_BALANCE = 18
 
   ! ---- enum lbib_report ----------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_REPORT_MAX_MACH = 100

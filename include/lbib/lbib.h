@@ -113,7 +113,14 @@ enum lbib_option {
      * near its explicit stability limit at N = 1 fails at a smaller stiffness as
      * N grows (the guards report it). N = 1: every step (default, no held forces
      * stored). Saved in checkpoints, with the held forces. */
-    LBIB_OPT_MEMBRANE_INTERVAL = 17    /* int: N >= 1, steps between model force evaluations. Default 1 */
+    LBIB_OPT_MEMBRANE_INTERVAL = 17,   /* int: N >= 1, steps between model force evaluations. Default 1 */
+    /* With meshes, each thread steps one slab of z planes (spreading and
+     * interpolation inside the fluid step). 1: the planes per thread follow the
+     * threads' measured times of the steps before, so that a thread with more
+     * meshes in its slab, or on a busier core, gets fewer planes (default); 0: the
+     * even split. The results are the same bits either way. Not saved in
+     * checkpoints (a loaded simulation balances). */
+    LBIB_OPT_SLAB_BALANCE = 18         /* int: 1 = balanced (default), 0 = even split */
 };
 
 /* Read-only self-report of a simulation, through lbib_sim_get_real. Each is
@@ -259,7 +266,7 @@ LBIB_API int32_t lbib_sim_create(lbib_sim **out, int64_t nx, int64_t ny, int64_t
 LBIB_API void lbib_sim_destroy(lbib_sim *sim);
 
 /* Sets an integer option (LBIB_OPT_COLLISION, _STENCIL, _NUM_THREADS, _PRECISION,
- * _VTK_*, _GUARD_INTERVAL, _GUARD_ROLLBACK, _MEMBRANE_INTERVAL).
+ * _VTK_*, _GUARD_INTERVAL, _GUARD_ROLLBACK, _MEMBRANE_INTERVAL, _SLAB_BALANCE).
  * Returns LBIB_OK, LBIB_EINVAL (NULL sim, unknown key, value out of range),
  * LBIB_ESTATE (a lattice-changing option after the first step). */
 LBIB_API int32_t lbib_sim_set_int(lbib_sim *sim, int32_t key, int64_t value);

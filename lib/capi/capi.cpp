@@ -70,6 +70,10 @@ int32_t lbib_sim_set_int(lbib_sim* sim, int32_t key, int64_t value) {
       case LBIB_OPT_NUM_THREADS: s.set_threads(value); break;
       case LBIB_OPT_PRECISION: s.set_precision(value); break;
       case LBIB_OPT_MEMBRANE_INTERVAL: s.set_membrane_interval(value); break;
+      case LBIB_OPT_SLAB_BALANCE:
+        if (value != 0 && value != 1) fail(LBIB_EINVAL, "LBIB_OPT_SLAB_BALANCE takes 0 or 1, got ", value);
+        s.set_slab_balance(value == 1);
+        break;
       case LBIB_OPT_GUARD_INTERVAL:
       case LBIB_OPT_GUARD_ROLLBACK: s.set_guard_int(key, value); break;
       case LBIB_OPT_VTK_FLOAT64:
@@ -126,6 +130,7 @@ int32_t lbib_sim_get_int(const lbib_sim* sim, int32_t key, int64_t* out) {
       case LBIB_OPT_GUARD_INTERVAL: *out = s.guard().interval; break;
       case LBIB_OPT_GUARD_ROLLBACK: *out = s.guard().rollback ? 1 : 0; break;
       case LBIB_OPT_MEMBRANE_INTERVAL: *out = s.membrane_interval(); break;
+      case LBIB_OPT_SLAB_BALANCE: *out = s.slab_balance() ? 1 : 0; break;
       default: fail(LBIB_EINVAL, "key ", key, " is not an integer option");
     }
   });

@@ -1,6 +1,7 @@
 #include "fluid/fluid.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -800,7 +801,9 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       nt = omp_get_num_threads();
       t = omp_get_thread_num();
 #endif
-      const int64_t z0 = t * nz / nt, z1 = (t + 1) * nz / nt;
+      const auto start = std::chrono::steady_clock::now();
+      int64_t z0 = 0, z1 = 0;
+      hook->slab(t, nt, nz, z0, z1);
       if (t == 0) hook->team(nt);
       if (z1 > z0) hook->begin(z0, z1);
       for (int64_t z = z0; z < z1; ++z) {
@@ -808,6 +811,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         for (int64_t r = z * ny; r < (z + 1) * ny; ++r) row(r);
         if (z - 1 > z0) hook->plane(z - 1, z0, z1);
       }
+      hook->stepped(t, nt, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 #pragma omp barrier
       if (z1 > z0) hook->plane(z0, z0, z1);
       if (z1 - 1 > z0) hook->plane(z1 - 1, z0, z1);

@@ -184,6 +184,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
   };
   std::vector<Thread> threads;
   int nteam = 1;  // threads of the step (team())
+  SlabBalance* balance = nullptr;  // the split of the planes (prepared before the step)
 
   // The fields (F, body, mk, u, gathered) are set by the caller before the step.
   PlaneCoupling(const FluidT& fl_, const ibm::Domain& d, const std::vector<std::pair<int32_t, Mesh*>>& l,
@@ -242,6 +243,8 @@ struct PlaneCoupling final : fluid::PlaneHook {
   }
 
   void team(int n) override { nteam = n; }
+  void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) override { balance->slab(t, n, nz, z0, z1); }
+  void stepped(int t, int n, double seconds) override { balance->record(t, n, seconds); }
 
   // Resets the planes [frontier, q] of this thread's slab (q < z1).
   void ensure_reset(Thread& th, int64_t q) {
@@ -343,7 +346,10 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
       hook.mk = ibm::Marks{row_mark_.data(), row_bits_.data(), stamp_, block_shift_};
       hook.u = ucache_.data();
       hook.gathered = gathered_.data();
+      slab_balance_.prepare(nthreads, dom.n[2]);
+      hook.balance = &slab_balance_;
       const int64_t bad = fl.step(relax_, hook.F, body_.data(), threads_, &hook);
+      slab_balance_.update();
       if (bad < 0) force_incremental_ = true;
       double sp = 0.0, ip = 0.0;
       for (const auto& th : hook.threads) {

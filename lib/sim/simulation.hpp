@@ -16,6 +16,7 @@
 #include "fluid/fluid.hpp"
 #include "ibm/coupling.hpp"
 #include "membrane/membrane.hpp"
+#include "sim/slab_balance.hpp"
 
 namespace lbib::sim {
 
@@ -82,6 +83,13 @@ class Simulation {
   void set_stencil(ibm::Stencil s);
   void set_membrane_interval(int64_t n);
   int64_t membrane_interval() const { return membrane_interval_; }
+  // LBIB_OPT_SLAB_BALANCE: planes per thread of a coupled step by measured time.
+  void set_slab_balance(bool on) { slab_balance_.enable(on); }
+  bool slab_balance() const { return slab_balance_.enabled(); }
+  // The current split of the planes of a coupled step (n + 1 cuts; empty before
+  // the first such step); fix_slabs: a fixed split instead, for tests (slab_balance.hpp).
+  const std::vector<int64_t>& slab_cuts() const { return slab_balance_.cuts(); }
+  void fix_slabs(std::vector<int64_t> cuts) { slab_balance_.fix(std::move(cuts)); }
   const fluid::Relaxation& relaxation() const { return relax_; }
   const std::array<double, 3>& body_force() const { return body_; }
   int threads() const { return threads_; }
@@ -221,6 +229,7 @@ class Simulation {
   uint64_t stamp_ = 0;
   std::vector<double> ucache_;
   std::vector<uint8_t> gathered_;  // per mesh of the step: interpolated during the fluid step
+  SlabBalance slab_balance_;       // planes per thread of the coupled step (slab_balance.hpp)
   bool force_incremental_ = false;
   // Wall-clock seconds per part of the step, summed over all steps
   // (LBIB_REPORT_TIME_*): step, forces, spreading, fluid, interpolation, guards.

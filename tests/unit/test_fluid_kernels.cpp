@@ -427,6 +427,24 @@ struct RecordingHook final : PlaneHook {
     team_seq = seq++;
     team_n = n;
   }
+  // An uneven split of the planes (n + 1 cuts) for a team of n = cuts.size() − 1;
+  // empty: the default even split.
+  std::vector<int64_t> cuts;
+  void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) override {
+    if (cuts.size() == size_t(n) + 1) {
+      z0 = cuts[size_t(t)];
+      z1 = cuts[size_t(t) + 1];
+    } else {
+      PlaneHook::slab(t, n, nz, z0, z1);
+    }
+  }
+  // stepped() once per thread of the team, with a time >= 0.
+  std::vector<std::atomic<int>> steppeds = std::vector<std::atomic<int>>(8);
+  std::atomic<int> bad_seconds{0};
+  void stepped(int t, int, double seconds) override {
+    ++steppeds[size_t(t)];
+    if (!(seconds >= 0.0)) ++bad_seconds;
+  }
   void begin(int64_t z0, int64_t) override { begin_seq[size_t(z0)] = seq++; }
   // before(z) writes the force rows of plane z into `late` (from F): the step
   // reads them when it steps plane z, so the hooked step equals the plain one only
@@ -470,8 +488,11 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
     c.faces[5] = moving(0.02, 0, 0);
     all.push_back(c);
   }
+  int uneven_runs = 0;  // steps that ran with the uneven split (a team of the size asked)
   for (const Scene& s : all) {
-    for (int threads : {1, 2, 3, 4}) {
+    for (int threads : {1, 2, 3, 4})
+     for (bool uneven : {false, true}) {
+      if (uneven && threads == 1) continue;
       Pair<double> p(s, 91u + unsigned(threads));
       const Relaxation r = relaxation(Collision::TRT, 0.8);
       const double* F = p.force.empty() ? nullptr : p.force.data();
@@ -479,6 +500,18 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
       for (int k = 0; k < 2; ++k) {  // both parities
         Fluid<double> plain = p.opt;
         RecordingHook h(g);
+        if (uneven) {
+          // Slabs growing with the thread, the first of one plane (some empty in the
+          // thin boxes); at the second step the same mirrored, largest first.
+          const int64_t n = threads, nz = g.nz;
+          std::vector<int64_t> c(size_t(n) + 1);
+          for (int64_t t = 0; t <= n; ++t) c[size_t(t)] = t * t * nz / (n * n);
+          c[1] = std::max<int64_t>(c[1], 1);
+          for (int64_t t = 1; t <= n; ++t) c[size_t(t)] = std::min(nz, std::max(c[size_t(t)], c[size_t(t - 1)]));
+          h.cuts = c;
+          if (k == 1)
+            for (int64_t t = 0; t <= n; ++t) h.cuts[size_t(t)] = nz - c[size_t(n - t)];
+        }
         h.fl = &p.opt;
         h.F = F;
         h.body = p.body;
@@ -512,6 +545,19 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
           order += !(h.before_seq[size_t(z)] < h.plane_seq[size_t(z)]);
         }
         EXPECT_EQ(order, 0) << s.name << ", threads " << threads;
+        // stepped() once by each thread of the team (and by no other), times >= 0.
+        int stepped = 0;
+        for (int t = 0; t < 8; ++t) stepped += h.steppeds[size_t(t)] != (t < h.team_n ? 1 : 0);
+        EXPECT_EQ(stepped + h.bad_seconds, 0) << s.name << ", threads " << threads;
+        if (uneven && h.team_n == threads) {
+          // Each plane was stepped in the slab asked for.
+          ++uneven_runs;
+          int moved = 0;
+          for (int t = 0; t < threads; ++t)
+            for (int64_t z = h.cuts[size_t(t)]; z < h.cuts[size_t(t) + 1]; ++z)
+              moved += h.slab0[size_t(z)] != h.cuts[size_t(t)] || h.slab1[size_t(z)] != h.cuts[size_t(t) + 1];
+          EXPECT_EQ(moved, 0) << s.name << ", threads " << threads;
+        }
         int mismatches = 0;
         std::vector<double> after(size_t(3 * g.nx), 0.0);
         for (int64_t z = 0; z < g.nz; ++z)
@@ -533,6 +579,10 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
       }
     }
   }
+  // The uneven splits did run (in the boxes large enough for a parallel step).
+#ifdef _OPENMP
+  EXPECT_GT(uneven_runs, 0);
+#endif
 }
 
 }  // namespace

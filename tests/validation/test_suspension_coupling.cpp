@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "capi/handle.hpp"
 #include "sim_fixture.hpp"
 
 namespace {
@@ -117,6 +118,68 @@ TEST(SuspensionCoupling, ThreadCountGivesBitIdenticalState) {
       EXPECT_EQ(one.x, many.x) << threads << " threads, walls " << walls;
     }
   }
+}
+
+// Any split of the planes between the threads gives the same bits (what lets the
+// split follow the threads' times, lib/sim/slab_balance.hpp): fixed uneven splits,
+// slabs of one plane included, changed at every step, against one thread; then the
+// balanced default keeps a valid split, and LBIB_OPT_SLAB_BALANCE = 0 the even one.
+State run_split(int threads, int scene, const std::vector<std::vector<int64_t>>& splits, int steps) {
+  Sim s(24, 24, 32);
+  build(s, scene);
+  if (::testing::Test::HasFatalFailure()) return State{};
+  EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads), LBIB_OK);
+  lbib::sim::Simulation& sim = s.get()->sim;
+  for (int k = 0; k < steps; ++k) {
+    const std::vector<int64_t>& cuts = splits[size_t(k) % splits.size()];
+    sim.fix_slabs(cuts);
+    EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+    EXPECT_EQ(sim.slab_cuts(), cuts) << "step " << k;  // the split asked for was the one used
+  }
+  return collect(s);
+}
+
+TEST(SuspensionCoupling, AnySplitOfThePlanesGivesTheSameBits) {
+  const std::vector<std::vector<int64_t>> two = {{0, 1, 32}, {0, 31, 32}, {0, 7, 32}, {0, 20, 32}, {0, 16, 32}};
+  const std::vector<std::vector<int64_t>> three = {{0, 1, 2, 32}, {0, 30, 31, 32}, {0, 5, 27, 32}, {0, 16, 17, 32}};
+  for (int scene : {0, 1, 2}) {
+    const State one = run(1, scene, false, 20);
+    const State a = run_split(2, scene, two, 20), b = run_split(3, scene, three, 20);
+    EXPECT_EQ(one.force, a.force) << "scene " << scene;
+    EXPECT_EQ(one.velocity, a.velocity) << "scene " << scene;
+    EXPECT_EQ(one.x, a.x) << "scene " << scene;
+    EXPECT_EQ(one.force, b.force) << "scene " << scene;
+    EXPECT_EQ(one.velocity, b.velocity) << "scene " << scene;
+    EXPECT_EQ(one.x, b.x) << "scene " << scene;
+  }
+}
+
+TEST(SuspensionCoupling, SlabBalanceOption) {
+  Sim s(24, 24, 32);
+  build(s, 0);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 2));
+  int64_t on = -1;
+  LBIB_ASSERT_OK(lbib_sim_get_int(s, LBIB_OPT_SLAB_BALANCE, &on));
+  EXPECT_EQ(on, 1);  // the default
+  for (int64_t bad : {-1, 2, 7}) {
+    EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_SLAB_BALANCE, bad), LBIB_EINVAL);
+    EXPECT_NE(std::string(lbib_last_error()).find("LBIB_OPT_SLAB_BALANCE"), std::string::npos);
+    LBIB_ASSERT_OK(lbib_sim_get_int(s, LBIB_OPT_SLAB_BALANCE, &on));
+    EXPECT_EQ(on, 1) << "a refused value changed the option";
+  }
+  const lbib::sim::Simulation& sim = s.get()->sim;
+  LBIB_ASSERT_OK(lbib_sim_step(s, 20));
+  const std::vector<int64_t> c = sim.slab_cuts();
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0], 0);
+  EXPECT_EQ(c[2], 32);
+  EXPECT_GE(c[1], 2);  // each slab keeps its minimum
+  EXPECT_LE(c[1], 30);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_SLAB_BALANCE, 0));
+  LBIB_ASSERT_OK(lbib_sim_get_int(s, LBIB_OPT_SLAB_BALANCE, &on));
+  EXPECT_EQ(on, 0);
+  LBIB_ASSERT_OK(lbib_sim_step(s, 5));
+  EXPECT_EQ(sim.slab_cuts(), (std::vector<int64_t>{0, 16, 32}));
 }
 
 TEST(SuspensionCoupling, IncrementalResetEqualsFullRebuild) {

@@ -20,8 +20,10 @@
 // (lib/sim/coupling.cpp); the library's clocks move the threads' time there to
 // spread and interp, so that fluid is the fluid's own part.
 // Then the membrane terms alone (forces part with only that term on, minus the same
-// with no model), the cost growth with the number of cells and of nodes per cell
-// (fitted exponent of the IBM + membrane time), and the guards' cost.
+// with no model), the reference data shared or one copy per cell, the split of the
+// planes between the threads (even or balanced, with the cells filling the box or
+// only its lower half), the cost growth with the number of cells and of nodes per
+// cell (fitted exponent of the IBM + membrane time), and the guards' cost.
 //
 //   lbib_bench_suspension [threads=0] [N=64] [R=8] [steps=20] [reps=5]
 // threads = 0: the OpenMP default (all cores).
@@ -55,6 +57,8 @@ struct Config {
   // Each cell's reference set to its own positions: one copy of the reference data
   // per cell (as for cells of different shapes) instead of one shared by all.
   bool own_reference = false;
+  int64_t slab_balance = 1;  // LBIB_OPT_SLAB_BALANCE: planes per thread by measured time (1) or even (0)
+  bool lower_half = false;   // only the layers of cells in the lower half of the box (z < N/2)
 };
 
 struct Parts {
@@ -111,6 +115,7 @@ lbib_sim* build(const Config& c, Parts& info) {
   check(lbib_sim_set_int(s, LBIB_OPT_STENCIL, c.stencil), "stencil");
   check(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, c.guard_interval), "guard interval");
   check(lbib_sim_set_int(s, LBIB_OPT_MEMBRANE_INTERVAL, c.membrane_interval), "membrane interval");
+  check(lbib_sim_set_int(s, LBIB_OPT_SLAB_BALANCE, c.slab_balance), "slab balance");
   const double body[3] = {1e-6, 0, 0};
   check(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), "body force");
   const int n_side = std::max(1, int(double(c.N) / (2.0 * c.R)));
@@ -130,6 +135,7 @@ lbib_sim* build(const Config& c, Parts& info) {
   for (int l = 0; l < layers; ++l)
     for (int j = 0; j < n_side; ++j)
       for (int i = 0; i < n_side; ++i) {
+        if (c.lower_half && dz * (l + 1) > 0.5 * double(c.N)) continue;  // the layer's slot reaches z > N/2
         const double shift = (l % 2) * 0.5 * dx;  // staggered layers
         const double ctr[3] = {dx * (i + 0.5) + shift + 0.13 * ((i + j) % 3),
                                dx * (j + 0.5) + shift - 0.11 * ((i + l) % 2), dz * (l + 0.5) + 0.07 * ((j + l) % 3)};
@@ -308,6 +314,27 @@ int main(int argc, char** argv) {
     const Parts p = measure(c, steps, reps);
     std::printf("  %-22s %8.0f %10.3f %12.1f %8.3f\n", own ? "one per cell" : "shared", p.copies,
                 1e3 * p.forces, 1e9 * p.forces / double(p.nodes), 1e3 * p.step);
+  }
+
+  // The split of the planes between the threads of a step with meshes (each thread
+  // one slab; a barrier halfway): even, or following the threads' measured times
+  // (the default). The same bits either way. In the scene the cells fill
+  // the box and the split matters only where a core is busier; with the cells in
+  // the lower half only, the even split leaves the IBM work to one thread.
+  if (threads >= 2) {
+    std::printf("\nsplit of the planes between the threads (phi2, option LBIB_OPT_SLAB_BALANCE)\n");
+    std::printf("  %-34s %8s %8s %8s %10s\n", "scene, split", "cells", "step ms", "fluid", "IBM share");
+    for (const bool half : {false, true})
+      for (const int64_t bal : {0, 1}) {
+        Config c = base;
+        c.lower_half = half;
+        c.slab_balance = bal;
+        const Parts p = measure(c, steps, reps);
+        const std::string name = std::string(half ? "cells in the lower half" : "the scene above") +
+                                 (bal ? ", balanced" : ", even");
+        std::printf("  %-34s %8lld %8.3f %8.3f %9.0f%%\n", name.c_str(), (long long)p.cells, 1e3 * p.step,
+                    1e3 * p.fluid, 100.0 * p.ibm() / p.fluid);
+      }
   }
 
   // Cost growth of the IBM + membrane time.

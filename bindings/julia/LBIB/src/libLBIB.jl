@@ -43,6 +43,7 @@ const LBIB_OPT_GUARD_DENSITY_MAX = Int32(14)
 const LBIB_OPT_GUARD_MAX_NODE_SPEED = Int32(15)
 const LBIB_OPT_GUARD_MAX_STRETCH = Int32(16)
 const LBIB_OPT_MEMBRANE_INTERVAL = Int32(17)
+const LBIB_OPT_SLAB_BALANCE = Int32(18)
 
 # enum lbib_report
 const LBIB_REPORT_MAX_MACH = Int32(100)
@@ -148,6 +149,7 @@ const OPTION_KIND = Dict{Int32,Symbol}(
     LBIB_OPT_GUARD_MAX_NODE_SPEED => :real,
     LBIB_OPT_GUARD_MAX_STRETCH => :real,
     LBIB_OPT_MEMBRANE_INTERVAL => :int,
+    LBIB_OPT_SLAB_BALANCE => :int,
 )
 
 # The C functions, in header order; _FPTRS[i] is the address of _SYMBOLS[i].
@@ -322,7 +324,7 @@ end
 `int32_t lbib_sim_set_int(lbib_sim *sim, int32_t key, int64_t value)`
 
 Sets an integer option (LBIB_OPT_COLLISION, _STENCIL, _NUM_THREADS, _PRECISION,
-_VTK_*, _GUARD_INTERVAL, _GUARD_ROLLBACK, _MEMBRANE_INTERVAL).
+_VTK_*, _GUARD_INTERVAL, _GUARD_ROLLBACK, _MEMBRANE_INTERVAL, _SLAB_BALANCE).
 Returns LBIB_OK, LBIB_EINVAL (NULL sim, unknown key, value out of range),
 LBIB_ESTATE (a lattice-changing option after the first step).
 """
