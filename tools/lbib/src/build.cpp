@@ -253,6 +253,8 @@ Built build_scene(const Scene& sc, const Overrides& ov) {
   if (sc.membrane_interval)
     check_scene(sc, lbib_sim_set_int(sim, LBIB_OPT_MEMBRANE_INTERVAL, *sc.membrane_interval),
                 "ibm.membrane_interval");
+  if (sc.slab_balance)
+    check_scene(sc, lbib_sim_set_int(sim, LBIB_OPT_SLAB_BALANCE, *sc.slab_balance ? 1 : 0), "ibm.slab_balance");
 
   apply_output_options(sc, sim);
 

@@ -529,10 +529,11 @@ void read_scene(Parser& p, const toml::table& root) {
   }
 
   if (const toml::table* t = top.table("ibm")) {
-    Table f(p, *t, "ibm", {"stencil", "membrane_interval"});
+    Table f(p, *t, "ibm", {"stencil", "membrane_interval", "slab_balance"});
     f.refuse_unknown();
     if (auto s = f.choice("stencil", kStencils)) sc.stencil = kStencilIds[*s];
     sc.membrane_interval = f.integer("membrane_interval", 1, "an integer >= 1 (1 = every step)");
+    sc.slab_balance = f.boolean("slab_balance");
   }
 
   if (const toml::node* n = top.node("mesh")) {

@@ -61,6 +61,7 @@ struct Scene {
   std::optional<std::array<double, 3>> body_force;
   std::optional<int32_t> stencil;
   std::optional<int64_t> membrane_interval;  // [ibm] membrane_interval: model forces every N steps
+  std::optional<bool> slab_balance;          // [ibm] slab_balance: planes per thread by measured time
 
   std::vector<MeshSpec> meshes;
 

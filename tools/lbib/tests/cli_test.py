@@ -186,6 +186,8 @@ BAD = [
      "mesh[1].centre", "reaches the wall at z = 15.5"),
     ("membrane interval 0", '[domain]\nsize = [8, 8, 8]\n[ibm]\nmembrane_interval = 0  # <-\n',
      "ibm.membrane_interval", "expected an integer >= 1"),
+    ("slab balance not a boolean", '[domain]\nsize = [8, 8, 8]\n[ibm]\nslab_balance = 1  # <-\n',
+     "ibm.slab_balance", "expected true or false"),
     ("periodic faces not in pairs", '[domain]\nsize = [8, 8, 8]\n[boundaries]\nxmin = "wall"  # <-\n',
      "boundaries.xmin", "periodic faces come in pairs"),
     ("VTK output asking for fewer fields",
@@ -356,7 +358,8 @@ def test_info():
           and "162 vertices, 320 triangles, model tether, k_tether 0.05" in r.stdout,
           f"info checkpoint: {r.stdout} {r.stderr}")
     # The membrane interval of a scene reaches the library and its checkpoints.
-    held = write("held.toml", SMALL.replace('stencil = "phi4"', 'stencil = "phi4"\nmembrane_interval = 3'))
+    held = write("held.toml", SMALL.replace('stencil = "phi4"',
+                                            'stencil = "phi4"\nmembrane_interval = 3\nslab_balance = false'))
     r = lbib("run", held, "--steps", "6", "--checkpoint-every", "6", "-q", "--out", os.path.join(ARGS.work, "held"))
     check(r.returncode == 0, f"run with membrane_interval: {r.stderr}")
     r = lbib("info", os.path.join(ARGS.work, "held", "small_000006.lbchk"))
