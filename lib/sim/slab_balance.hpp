@@ -67,7 +67,9 @@ class SlabBalance {
 
   // Moves the boundaries after a step in which every thread recorded its time.
   void update() {
-    if (n_ < 2 || !enabled_ || !fixed_.empty()) return;
+    // (With fewer than kMinPlanes planes per thread the even split stays: no slab
+    // could give one away, and an empty slab has no time per plane.)
+    if (n_ < 2 || !enabled_ || !fixed_.empty() || nz_ < kMinPlanes * n_) return;
     for (int t = 0; t < n_; ++t)
       if (!(last_[size_t(t)] >= 0.0)) return;  // a thread did not record: leave the split
     for (int t = 0; t < n_; ++t) {

@@ -128,6 +128,17 @@ TEST(SlabBalance, KeepsTheMinimumSlabAndBalancesEveryBoundary) {
   EXPECT_LE(h3.back()[2], 39);
 }
 
+// Fewer planes than kMinPlanes per thread (thin boxes, slabs of 0 or 1 plane): the
+// even split stays, whatever the times.
+TEST(SlabBalance, ThinBoxesKeepTheEvenSplit) {
+  SlabBalance b;
+  const std::vector<double> cost(3, 1e-4);
+  for (const auto& c : run(b, 4, cost, {0.1, 1.0, 1.0, 0.1}, 50)) EXPECT_EQ(c, (std::vector<int64_t>{0, 0, 1, 2, 3}));
+  SlabBalance b2;
+  const std::vector<double> cost7(7, 1e-4);
+  for (const auto& c : run(b2, 4, cost7, {0.1, 1.0, 1.0, 1.0}, 50)) EXPECT_EQ(c, (std::vector<int64_t>{0, 1, 3, 5, 7}));
+}
+
 // Off: the even split, whatever the times; a fixed split is used as given (and only
 // for the team and box it was made for); a new team size starts even again.
 TEST(SlabBalance, OffFixedAndNewTeams) {
