@@ -116,7 +116,7 @@ enum lbib_option {
     LBIB_OPT_MEMBRANE_INTERVAL = 17,   /* int: N >= 1, steps between model force evaluations. Default 1 */
     /* With meshes, each thread steps one slab of z planes (spreading and
      * interpolation inside the fluid step). 1: the planes per thread follow the
-     * threads' measured times of the steps before, so that a thread with more
+     * planes' measured costs of the steps before, so that a thread with more
      * meshes in its slab, or on a busier core, gets fewer planes (default); 0: the
      * even split. The results are the same bits either way. Not saved in
      * checkpoints (a loaded simulation balances). */

@@ -1,6 +1,7 @@
 #include "fluid/fluid.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -75,7 +76,7 @@ constexpr bool moment_pairs_match() {
   constexpr int jz[10] = {0, 0, 0, 1, 0, 0, 1, -1, 1, -1};
   for (int k = 1; k <= 9; ++k) {
     const int q = 2 * k - 1;
-    if (opposite(q) != q + 1) return false;
+    if (opposite(q) != q + 1 || cx[q + 1] != -cx[q] || cy[q + 1] != -cy[q] || cz[q + 1] != -cz[q]) return false;
     if (cx[q] != jx[k] || cy[q] != jy[k] || cz[q] != jz[k]) return false;
   }
   return cx[0] == 0 && cy[0] == 0 && cz[0] == 0;
@@ -801,17 +802,20 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       nt = omp_get_num_threads();
       t = omp_get_thread_num();
 #endif
-      const auto start = std::chrono::steady_clock::now();
+      auto last = std::chrono::steady_clock::now();
       int64_t z0 = 0, z1 = 0;
       hook->slab(t, nt, nz, z0, z1);
+      assert(0 <= z0 && z0 <= z1 && z1 <= nz);  // (that the slabs tile [0, nz): the hook's contract)
       if (t == 0) hook->team(nt);
       if (z1 > z0) hook->begin(z0, z1);
       for (int64_t z = z0; z < z1; ++z) {
         hook->before(z, z0, z1);
         for (int64_t r = z * ny; r < (z + 1) * ny; ++r) row(r);
         if (z - 1 > z0) hook->plane(z - 1, z0, z1);
+        const auto now = std::chrono::steady_clock::now();
+        hook->timed(t, nt, z, std::chrono::duration<double>(now - last).count());
+        last = now;
       }
-      hook->stepped(t, nt, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 #pragma omp barrier
       if (z1 > z0) hook->plane(z0, z0, z1);
       if (z1 - 1 > z0) hook->plane(z1 - 1, z0, z1);

@@ -89,6 +89,7 @@ class Simulation {
   // The current split of the planes of a coupled step (n + 1 cuts; empty before
   // the first such step); fix_slabs: a fixed split instead, for tests (slab_balance.hpp).
   const std::vector<int64_t>& slab_cuts() const { return slab_balance_.cuts(); }
+  int64_t slab_steps() const { return slab_balance_.steps(); }  // steps on the split, timed (tests)
   void fix_slabs(std::vector<int64_t> cuts) { slab_balance_.fix(std::move(cuts)); }
   const fluid::Relaxation& relaxation() const { return relax_; }
   const std::array<double, 3>& body_force() const { return body_; }

@@ -1,6 +1,6 @@
 // The split of the z planes into one slab per thread for the coupled fluid step
-// (lib/sim/coupling.cpp), moved towards equal times from the threads' measured
-// times of the steps before.
+// (lib/sim/coupling.cpp), moved towards equal thread times by the planes' measured
+// costs of the steps before (LBIB_OPT_SLAB_BALANCE).
 //
 // Why: the coupled step gives each thread one slab and waits for all of them at a
 // barrier halfway. An even split waits for whichever thread has more meshes in its
@@ -10,16 +10,19 @@
 // order of the geometry alone, tests/validation/test_suspension_coupling.cpp), so
 // the split may follow the timing.
 //
-// Rule: each thread's time per step is smoothed (exponential average, weight
-// kWeight of the newest step); a boundary between threads t and t + 1 moves by one
-// plane per step, the slower thread giving a plane to the other, while the smoothed
-// difference is more than kHysteresis times what moving one plane changes it by
-// (the two threads' mean times per plane, summed). A move corrects the smoothed
-// times by that plane at once, so the split goes straight to the balance without
-// overshooting; noise of single steps rarely moves it (SlabBalance tests: ±10 %
-// per step moves it in under 5 % of the steps, by at most 2 planes). Every slab
-// keeps at least kMinPlanes planes. A change of the thread count or of nz, and
-// enable() or fix(), start from the even (or the fixed) split again.
+// Rule: each thread times each plane it steps (PlaneHook::timed: the rows, the
+// spreading of the meshes that begin there, the velocities and gathers of the plane
+// below); each plane's cost is smoothed over the steps (exponential average, weight
+// kWeight of the newest). A boundary between threads t and t + 1 moves by one plane
+// per step when that lowers the larger of the two slabs' estimated times by more
+// than kHysteresis of the two slabs' mean plane cost. The costs are per plane, not
+// per thread, so a plane far heavier than the others (a mesh's spreading is timed
+// on its first plane) is weighed as it is: the boundary rests on the better side of
+// it instead of flipping. A plane moved to a faster (or slower) thread is timed
+// there from the next step on, so a difference in speed between the cores is
+// followed too. No move takes a slab below kMinPlanes planes; with fewer than
+// kMinPlanes planes per thread the even split stays. A change of the thread count or
+// of nz, and enable() or fix(), start from the even (or the fixed) split again.
 #pragma once
 
 #include <algorithm>
@@ -31,7 +34,7 @@ namespace lbib::sim {
 class SlabBalance {
  public:
   static constexpr double kWeight = 0.125;
-  static constexpr double kHysteresis = 1.0;
+  static constexpr double kHysteresis = 0.5;
   static constexpr int64_t kMinPlanes = 2;
 
   // Off: the even split every step (LBIB_OPT_SLAB_BALANCE = 0).
@@ -43,7 +46,11 @@ class SlabBalance {
   bool enabled() const { return enabled_; }
 
   // Before a step with n threads over nz planes (outside the parallel region).
-  void prepare(int n, int64_t nz) { resize(n, nz); }
+  void prepare(int n, int64_t nz) {
+    resize(n, nz);
+    std::fill(served_.begin(), served_.end(), 0);
+    std::fill(sample_.begin(), sample_.end(), -1.0);
+  }
 
   // The slab [z0, z1) of thread t of n over nz planes (any thread, during the step):
   // the prepared split, or the even one if the team is not the prepared size.
@@ -51,60 +58,70 @@ class SlabBalance {
     if (n == n_ && nz == nz_) {
       z0 = cut_[size_t(t)];
       z1 = cut_[size_t(t) + 1];
+      served_[size_t(t)] = 1;  // (each thread its own element)
     } else {
       z0 = int64_t(t) * nz / n;
       z1 = int64_t(t + 1) * nz / n;
     }
   }
 
-  // Thread t of n took `seconds` for its slab (up to the barrier) in the step just
-  // taken with the prepared split (each thread its own t, during the step); then
-  // update() after the step.
-  void record(int t, int n, double seconds) {
-    if (n != n_ || t < 0 || t >= n) return;
-    last_[size_t(t)] = seconds;
+  // Thread t of n took `seconds` for plane z in the step being taken (during the
+  // step, by the thread that steps z: each plane its own element); update() after.
+  void record(int t, int n, int64_t z, double seconds) {
+    if (n != n_ || t < 0 || t >= n || z < 0 || z >= nz_) return;
+    sample_[size_t(z)] = seconds;
   }
 
-  // Moves the boundaries after a step in which every thread recorded its time.
+  // After a step in which every plane was timed: the costs, then the boundaries.
   void update() {
-    // (With fewer than kMinPlanes planes per thread the even split stays: no slab
-    // could give one away, and an empty slab has no time per plane.)
-    if (n_ < 2 || !enabled_ || !fixed_.empty() || nz_ < kMinPlanes * n_) return;
-    for (int t = 0; t < n_; ++t)
-      if (!(last_[size_t(t)] >= 0.0)) return;  // a thread did not record: leave the split
-    for (int t = 0; t < n_; ++t) {
-      double& e = avg_[size_t(t)];
-      e = e < 0.0 ? last_[size_t(t)] : (1.0 - kWeight) * e + kWeight * last_[size_t(t)];
-      last_[size_t(t)] = -1.0;
+    if (n_ < 1) return;
+    for (int64_t z = 0; z < nz_; ++z)
+      if (!(sample_[size_t(z)] >= 0.0)) return;  // a plane was not timed: leave the split
+    bool served = true;
+    for (int t = 0; t < n_; ++t) served = served && served_[size_t(t)] != 0;
+    if (served) ++steps_;
+    for (int64_t z = 0; z < nz_; ++z) {
+      double& c = cost_[size_t(z)];
+      const double s = sample_[size_t(z)];
+      c = c < 0.0 ? s : (1.0 - kWeight) * c + kWeight * s;
     }
+    if (n_ < 2 || !enabled_ || !fixed_.empty() || nz_ < kMinPlanes * n_) return;
     for (int t = 0; t + 1 < n_; ++t) {
-      const int64_t na = planes(t), nb = planes(t + 1);
-      const double ra = avg_[size_t(t)] / double(na), rb = avg_[size_t(t) + 1] / double(nb);
-      const double d = avg_[size_t(t)] - avg_[size_t(t) + 1], one = ra + rb;
-      if (d > kHysteresis * one && na > kMinPlanes) {
-        --cut_[size_t(t) + 1];  // t gives its top plane to t + 1
-        avg_[size_t(t)] -= ra;
-        avg_[size_t(t) + 1] += rb;
-      } else if (-d > kHysteresis * one && nb > kMinPlanes) {
-        ++cut_[size_t(t) + 1];  // t + 1 gives its bottom plane to t
-        avg_[size_t(t)] += ra;
-        avg_[size_t(t) + 1] -= rb;
-      }
+      const int64_t lo = cut_[size_t(t)], mid = cut_[size_t(t) + 1], hi = cut_[size_t(t) + 2];
+      const double a = sum(lo, mid), b = sum(mid, hi), now = std::max(a, b);
+      const double margin = kHysteresis * 0.5 * (a / double(mid - lo) + b / double(hi - mid));
+      // t gives its top plane to t + 1, or t + 1 its bottom plane to t.
+      const double down = cost_[size_t(mid - 1)], up = cost_[size_t(mid)];
+      const bool can_down = mid - lo > kMinPlanes, can_up = hi - mid > kMinPlanes;
+      const double if_down = can_down ? std::max(a - down, b + down) : now;
+      const double if_up = can_up ? std::max(a + up, b - up) : now;
+      if (if_down < now - margin && if_down <= if_up)
+        --cut_[size_t(t) + 1];
+      else if (if_up < now - margin)
+        ++cut_[size_t(t) + 1];
     }
   }
+
+  // Steps that ran on the prepared split with every plane timed (the hook forwarded
+  // both calls; for tests).
+  int64_t steps() const { return steps_; }
 
   // A fixed split (n + 1 increasing cuts from 0 to nz) for every step with n threads
   // over nz planes, instead of the balanced one; empty: balanced again. For tests and
   // benchmarks (any split gives the same results).
   void fix(std::vector<int64_t> cuts) {
     fixed_ = std::move(cuts);
-    n_ = -1;  // re-initialise at the next slab()
+    n_ = -1;  // re-initialise at the next prepare()
   }
 
   const std::vector<int64_t>& cuts() const { return cut_; }
 
  private:
-  int64_t planes(int t) const { return cut_[size_t(t) + 1] - cut_[size_t(t)]; }
+  double sum(int64_t z0, int64_t z1) const {
+    double s = 0.0;
+    for (int64_t z = z0; z < z1; ++z) s += cost_[size_t(z)];
+    return s;
+  }
 
   void resize(int n, int64_t nz) {
     if (n == n_ && nz == nz_) return;
@@ -114,15 +131,18 @@ class SlabBalance {
                            std::is_sorted(fixed_.begin(), fixed_.end());
     cut_.assign(size_t(n) + 1, 0);
     for (int t = 0; t <= n; ++t) cut_[size_t(t)] = use_fixed ? fixed_[size_t(t)] : int64_t(t) * nz / n;
-    avg_.assign(size_t(n), -1.0);
-    last_.assign(size_t(n), -1.0);
+    cost_.assign(size_t(nz), -1.0);
+    sample_.assign(size_t(nz), -1.0);
+    served_.assign(size_t(n), 0);
   }
 
   bool enabled_ = true;
   int n_ = -1;
   int64_t nz_ = -1;
   std::vector<int64_t> cut_, fixed_;
-  std::vector<double> avg_, last_;
+  std::vector<double> cost_, sample_;           // per plane: smoothed cost, this step's time
+  mutable std::vector<unsigned char> served_;  // per thread: slab() gave it the prepared split
+  int64_t steps_ = 0;
 };
 
 }  // namespace lbib::sim

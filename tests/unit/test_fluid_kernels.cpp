@@ -438,11 +438,14 @@ struct RecordingHook final : PlaneHook {
       PlaneHook::slab(t, n, nz, z0, z1);
     }
   }
-  // stepped() once per thread of the team, with a time >= 0.
-  std::vector<std::atomic<int>> steppeds = std::vector<std::atomic<int>>(8);
+  // timed(): per plane, how often and by which thread, after its before(); times >= 0.
+  std::vector<std::atomic<int>> timeds = std::vector<std::atomic<int>>(64);
+  std::vector<int> timed_by = std::vector<int>(64, -1), timed_seq = std::vector<int>(64, -1);
   std::atomic<int> bad_seconds{0};
-  void stepped(int t, int, double seconds) override {
-    ++steppeds[size_t(t)];
+  void timed(int t, int, int64_t z, double seconds) override {
+    ++timeds[size_t(z)];
+    timed_by[size_t(z)] = t;
+    timed_seq[size_t(z)] = seq++;
     if (!(seconds >= 0.0)) ++bad_seconds;
   }
   void begin(int64_t z0, int64_t) override { begin_seq[size_t(z0)] = seq++; }
@@ -545,10 +548,15 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
           order += !(h.before_seq[size_t(z)] < h.plane_seq[size_t(z)]);
         }
         EXPECT_EQ(order, 0) << s.name << ", threads " << threads;
-        // stepped() once by each thread of the team (and by no other), times >= 0.
-        int stepped = 0;
-        for (int t = 0; t < 8; ++t) stepped += h.steppeds[size_t(t)] != (t < h.team_n ? 1 : 0);
-        EXPECT_EQ(stepped + h.bad_seconds, 0) << s.name << ", threads " << threads;
+        // timed() once per plane, after its before(), by a thread of the team, in
+        // plane order within a slab; times >= 0.
+        int timed = 0;
+        for (int64_t z = 0; z < g.nz; ++z) {
+          timed += h.timeds[size_t(z)] != 1 || h.timed_by[size_t(z)] < 0 || h.timed_by[size_t(z)] >= h.team_n;
+          timed += !(h.before_seq[size_t(z)] < h.timed_seq[size_t(z)]);
+          if (z > h.slab0[size_t(z)]) timed += !(h.timed_seq[size_t(z - 1)] < h.before_seq[size_t(z)]);
+        }
+        EXPECT_EQ(timed + h.bad_seconds, 0) << s.name << ", threads " << threads;
         if (uneven && h.team_n == threads) {
           // Each plane was stepped in the slab asked for.
           ++uneven_runs;

@@ -1,6 +1,6 @@
 // The split of the planes between the threads of a coupled step
-// (lib/sim/slab_balance.hpp), driven by modelled thread times: each thread's time
-// is the sum of the costs of its planes divided by its speed.
+// (lib/sim/slab_balance.hpp), driven by modelled plane times: plane z stepped by
+// thread t takes cost[z] / speed[t].
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,8 +15,8 @@ namespace {
 using lbib::sim::SlabBalance;
 
 // Runs `steps` steps of n threads over the planes with costs cost[z] (seconds of a
-// thread of speed 1), thread t running at speed[t], times scaled by (1 + noise·ξ)
-// with ξ uniform in [−1, 1]; returns the cuts after every step.
+// thread of speed 1), thread t running at speed[t], each plane's time scaled by
+// (1 + noise·ξ) with ξ uniform in [−1, 1]; returns the cuts after every step.
 std::vector<std::vector<int64_t>> run(SlabBalance& b, int n, const std::vector<double>& cost,
                                       const std::vector<double>& speed, int steps, double noise = 0.0,
                                       unsigned seed = 1) {
@@ -29,9 +29,7 @@ std::vector<std::vector<int64_t>> run(SlabBalance& b, int n, const std::vector<d
     for (int t = 0; t < n; ++t) {
       int64_t z0 = 0, z1 = 0;
       b.slab(t, n, nz, z0, z1);
-      double sec = 0.0;
-      for (int64_t z = z0; z < z1; ++z) sec += cost[size_t(z)];
-      b.record(t, n, sec / speed[size_t(t)] * (1.0 + noise * xi(rng)));
+      for (int64_t z = z0; z < z1; ++z) b.record(t, n, z, cost[size_t(z)] / speed[size_t(t)] * (1.0 + noise * xi(rng)));
     }
     b.update();
     history.push_back(b.cuts());
@@ -67,8 +65,9 @@ TEST(SlabBalance, SlowerThreadGetsFewerPlanesAndTheSplitSettles) {
   EXPECT_GE(c, 25);
   EXPECT_LE(c, 26);
   for (size_t s = 100; s < h.size(); ++s) EXPECT_EQ(h[s], h.back()) << "step " << s;
-  // One plane per step at most, and straight there: no overshoot past the balance
-  // (each move corrects the smoothed times by the plane it moved).
+  // One plane per step at most, and no overshoot past the balance (a plane moved to
+  // the faster thread is still estimated at its cost on the slower one for a few
+  // steps, which can only hold the boundary back).
   for (size_t s = 1; s < h.size(); ++s) {
     EXPECT_LE(std::abs(h[s][1] - h[s - 1][1]), 1);
     EXPECT_LE(h[s][1], h[s - 1][1]);
@@ -76,6 +75,8 @@ TEST(SlabBalance, SlowerThreadGetsFewerPlanesAndTheSplitSettles) {
   }
   const double t0 = slab_time(cost, 0, c, 1.0 / 1.5), t1 = slab_time(cost, c, 64, 1.0);
   EXPECT_LT(std::abs(t0 - t1), 1.5e-4 + 1e-4);  // within one plane of each thread
+  // Every step recorded on the prepared split.
+  EXPECT_EQ(b.steps(), 200);
 }
 
 // Meshes only in the lower half of the box: planes there cost 5×. The split moves
@@ -94,19 +95,45 @@ TEST(SlabBalance, FollowsUnevenWorkAlongZ) {
   EXPECT_LT(now, 0.65 * even);  // 0.6 at the optimum
 }
 
-// Noise of ±10 % per step (uniform) on equal threads. The smoothed times (weight 1/8)
-// scatter by 0.1/√3 · √(w/(2 − w)) = 1.5 % of a slab's time each, 2.1 % their
-// difference, while a move needs a difference of one plane of each thread (6.25 %
-// of a slab of 32 planes): moves are rare, and pulled back. The split stays within
-// two planes of even, and moves in fewer than 5 % of the steps.
+// One plane far heavier than the rest (a mesh's spreading is charged to its first
+// plane): no split balances the threads. With the boundary beside it, either side
+// leaves a difference above the hysteresis; the boundary must rest on the better
+// side (the heavy plane with the lighter thread) instead of flipping every step.
+TEST(SlabBalance, RestsBesideAHeavyPlane) {
+  SlabBalance b;
+  std::vector<double> cost(64, 1e-4);
+  cost[20] += 3e-3;  // 30 planes' worth
+  const auto h = run(b, 2, cost, {1.0, 1.0}, 400);
+  // c = 21: times 51 and 43 (in 1e-4 s); c = 20: 20 and 74. Equal times would need
+  // c = 17 (the heavy plane with thread 0) or c = 47 (with thread 1): neither side.
+  EXPECT_EQ(h.back()[1], 21);
+  int turns = 0, last = 0;
+  for (size_t s = 1; s < h.size(); ++s) {
+    const int d = int(h[s][1] - h[s - 1][1]);
+    if (d != 0) {
+      turns += last != 0 && d != last;
+      last = d;
+    }
+  }
+  EXPECT_LE(turns, 2) << "the boundary flips beside the heavy plane";
+  for (size_t s = 200; s < h.size(); ++s) EXPECT_EQ(h[s][1], 21) << "step " << s;
+}
+
+// Noise of ±60 % per plane and step (uniform) on equal threads. A slab's estimated
+// time (32 planes, each smoothed with weight 1/8) scatters by
+// 0.6/√3 · √(w/(2 − w)) / √32 = 1.6 % of itself, the difference of two by 2.2 %; a
+// move needs the two estimates a plane and a half apart (4.7 % of a slab: a gain of
+// half a plane, the hysteresis, after the plane it moves), 2.1 standard deviations:
+// moves in fewer than 5 % of the steps (without the hysteresis a plane apart would
+// do, 1.4 standard deviations, about 11 %), and never more than a plane from even.
 TEST(SlabBalance, NoiseAloneMovesLittle) {
   SlabBalance b;
   const std::vector<double> cost(64, 1e-4);
-  const auto h = run(b, 2, cost, {1.0, 1.0}, 2000, 0.10, 7u);
+  const auto h = run(b, 2, cost, {1.0, 1.0}, 2000, 0.60, 7u);
   int moves = 0;
   for (size_t s = 0; s < h.size(); ++s) {
-    EXPECT_GE(h[s][1], 30);
-    EXPECT_LE(h[s][1], 34);
+    EXPECT_GE(h[s][1], 31);
+    EXPECT_LE(h[s][1], 33);
     moves += s > 0 && h[s][1] != h[s - 1][1];
   }
   EXPECT_LT(moves, 100);
@@ -129,7 +156,9 @@ TEST(SlabBalance, KeepsTheMinimumSlabAndBalancesEveryBoundary) {
 }
 
 // Fewer planes than kMinPlanes per thread (thin boxes, slabs of 0 or 1 plane): the
-// even split stays, whatever the times.
+// even split stays, whatever the times. (No slab of the even split has more than
+// kMinPlanes planes there, so none could give one away anyway; the check in
+// update() also keeps the time per plane of an empty slab out of the arithmetic.)
 TEST(SlabBalance, ThinBoxesKeepTheEvenSplit) {
   SlabBalance b;
   const std::vector<double> cost(3, 1e-4);
@@ -162,13 +191,20 @@ TEST(SlabBalance, OffFixedAndNewTeams) {
   EXPECT_NE(b.cuts()[1], 32);
   b.prepare(3, 64);
   EXPECT_EQ(b.cuts(), (std::vector<int64_t>{0, 21, 42, 64}));
+  // Planes timed without slab() having served the prepared split (a hook that does
+  // not forward it) move costs but do not count as balanced steps.
+  const int64_t before = b.steps();
+  b.prepare(3, 64);
+  for (int64_t z = 0; z < 64; ++z) b.record(int(z * 3 / 64), 3, z, 1e-4);
+  b.update();
+  EXPECT_EQ(b.steps(), before);
   // A team of another size than prepared gets the even split and records nothing.
   int64_t z0 = -1, z1 = -1;
   b.slab(1, 4, 64, z0, z1);
   EXPECT_EQ(z0, 16);
   EXPECT_EQ(z1, 32);
-  b.record(0, 4, 1.0);
-  b.update();  // no thread of the prepared team recorded: nothing moves
+  b.record(0, 4, 0, 1.0);
+  b.update();  // no plane timed by the prepared team: nothing moves
   EXPECT_EQ(b.cuts(), (std::vector<int64_t>{0, 21, 42, 64}));
 }
 

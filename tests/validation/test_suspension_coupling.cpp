@@ -134,8 +134,11 @@ State run_split(int threads, int scene, const std::vector<std::vector<int64_t>>&
     const std::vector<int64_t>& cuts = splits[size_t(k) % splits.size()];
     sim.fix_slabs(cuts);
     EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
-    EXPECT_EQ(sim.slab_cuts(), cuts) << "step " << k;  // the split asked for was the one used
+    EXPECT_EQ(sim.slab_cuts(), cuts) << "step " << k;
   }
+  // Every step ran on the split asked for, each plane timed (the coupling forwarded
+  // the hook's slab() and timed() to the balance).
+  EXPECT_EQ(sim.slab_steps(), steps);
   return collect(s);
 }
 
@@ -169,6 +172,7 @@ TEST(SuspensionCoupling, SlabBalanceOption) {
   }
   const lbib::sim::Simulation& sim = s.get()->sim;
   LBIB_ASSERT_OK(lbib_sim_step(s, 20));
+  EXPECT_EQ(sim.slab_steps(), 20);  // each step on the balanced split, every plane timed
   const std::vector<int64_t> c = sim.slab_cuts();
   ASSERT_EQ(c.size(), 3u);
   EXPECT_EQ(c[0], 0);

@@ -67,12 +67,13 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
   o << "  domain   " << sc.size[0] << " x " << sc.size[1] << " x " << sc.size[2] << " = " << cells
     << " nodes; steps " << start_step << " -> " << steps << "\n";
 
-  int64_t collision = 1, precision = 0, stencil = 2, threads = 0;
+  int64_t collision = 1, precision = 0, stencil = 2, threads = 0, balance = 1;
   double magic = 0;
   lbib_sim_get_int(sim, LBIB_OPT_COLLISION, &collision);
   lbib_sim_get_int(sim, LBIB_OPT_PRECISION, &precision);
   lbib_sim_get_int(sim, LBIB_OPT_STENCIL, &stencil);
   lbib_sim_get_int(sim, LBIB_OPT_NUM_THREADS, &threads);
+  lbib_sim_get_int(sim, LBIB_OPT_SLAB_BALANCE, &balance);
   lbib_sim_get_real(sim, LBIB_OPT_TRT_MAGIC, &magic);
   const FlowEstimate e = estimate_flow(sc, sim);
   o << "  fluid    " << (collision >= 0 && collision < 3 ? kCollision[collision] : "?") << ", tau "
@@ -80,6 +81,7 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
   if (collision == LBIB_COLLISION_TRT) o << ", magic " << num(magic);
   o << ", " << (precision == LBIB_PRECISION_FLOAT ? "float" : "double") << " populations";
   if (threads > 0) o << ", " << threads << " threads";
+  if (balance == 0) o << ", even split of the planes";
   o << "\n";
 
   std::string walls;

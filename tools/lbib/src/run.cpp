@@ -381,12 +381,15 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   Built b = build_scene(sc, ov);
   if (!opt.restart.empty()) {
     SimPtr loaded = load_checkpoint(sc, b, opt.restart);
-    // Output options and threads are not physics: this run's scene and flags set them.
+    // Output options, threads and the split of the planes are not physics (nor
+    // saved): this run's scene and flags set them.
     apply_output_options(sc, loaded.get());
     if (opt.threads)
       check_run(lbib_sim_set_int(loaded.get(), LBIB_OPT_NUM_THREADS, *opt.threads), "--threads");
     else if (sc.threads)
       check_run(lbib_sim_set_int(loaded.get(), LBIB_OPT_NUM_THREADS, *sc.threads), "fluid.threads");
+    if (sc.slab_balance)
+      check_run(lbib_sim_set_int(loaded.get(), LBIB_OPT_SLAB_BALANCE, *sc.slab_balance ? 1 : 0), "ibm.slab_balance");
     b.sim = std::move(loaded);
   }
   lbib_sim* sim = b.sim.get();

@@ -385,6 +385,11 @@ def test_restart():
     r = lbib("run", scene, "--checkpoint-every", "30", "--vtk-every", "30", "-q", "--out", b,
              "--restart", os.path.join(b, "small_000030.lbchk"))
     check(r.returncode == 0 and "30 steps (30 -> 60)" in r.stdout, f"restarted run: {r.stdout} {r.stderr}")
+    # The split of the planes is not saved in checkpoints: the restarted run's scene sets it.
+    even = write("even.toml", SMALL.replace('stencil = "phi4"', 'stencil = "phi4"\nslab_balance = false'))
+    r = lbib("run", even, "--steps", "31", "--out", os.path.join(ARGS.work, "even"),
+             "--restart", os.path.join(a, "small_000030.lbchk"))
+    check(r.returncode == 0 and "even split of the planes" in r.stdout, f"restart, even split: {r.stdout} {r.stderr}")
     da, db = digests(os.path.join(a, "small_000060.lbchk")), digests(os.path.join(b, "small_000060.lbchk"))
     # Density, velocity and force fields, mesh positions and node velocities.
     check(da is not None and len(da) == 2 and "force" in da[0] and "velocities" in da[1] and da == db,
