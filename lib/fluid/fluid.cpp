@@ -802,12 +802,17 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       nt = omp_get_num_threads();
       t = omp_get_thread_num();
 #endif
-      auto last = std::chrono::steady_clock::now();
       int64_t z0 = 0, z1 = 0;
       hook->slab(t, nt, nz, z0, z1);
-      assert(0 <= z0 && z0 <= z1 && z1 <= nz);  // (that the slabs tile [0, nz): the hook's contract)
+      assert(0 <= z0 && z0 <= z1 && z1 <= nz);  // (bounds only; that the slabs tile is the hook's contract)
       if (t == 0) hook->team(nt);
-      if (z1 > z0) hook->begin(z0, z1);
+      auto last = std::chrono::steady_clock::now();
+      if (z1 > z0) {
+        hook->begin(z0, z1);
+        const auto now = std::chrono::steady_clock::now();
+        hook->began(t, nt, std::chrono::duration<double>(now - last).count());
+        last = now;
+      }
       for (int64_t z = z0; z < z1; ++z) {
         hook->before(z, z0, z1);
         for (int64_t r = z * ny; r < (z + 1) * ny; ++r) row(r);

@@ -102,17 +102,18 @@ inline double viscosity(double tau) { return (tau - 0.5) / 3.0; }
 //
 // slab(t, n, nz, z0, z1) gives thread t of n its slab (called by that thread; the
 // slabs must be disjoint, in thread order, and cover [0, nz)); the default is the
-// even split t·nz/n. timed(t, n, z, seconds) tells thread t, after it stepped plane
-// z of its slab, the seconds since its previous timed() call (for the slab's first
-// plane: since the slab began, begin() included), so that a hook can balance the
-// next step's split by the planes' costs; the work after the barrier (the slab's
-// first and last planes told final) is not in it.
+// even split t·nz/n. began(t, n, seconds): the seconds thread t spent in begin();
+// timed(t, n, z, seconds): after thread t stepped plane z of its slab, the seconds
+// since its previous began() or timed() call (before(z), the rows, plane(z − 1)),
+// so that a hook can balance the next step's split by the planes' costs. The work
+// after the barrier (the slab's first and last planes told final) is in neither.
 struct PlaneHook {
   virtual void team(int n) { (void)n; }
   virtual void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) {
     z0 = int64_t(t) * nz / n;
     z1 = int64_t(t + 1) * nz / n;
   }
+  virtual void began(int t, int n, double seconds) { (void)t, (void)n, (void)seconds; }
   virtual void timed(int t, int n, int64_t z, double seconds) { (void)t, (void)n, (void)z, (void)seconds; }
   virtual void begin(int64_t z0, int64_t z1) { (void)z0, (void)z1; }
   virtual void before(int64_t z, int64_t z0, int64_t z1) { (void)z, (void)z0, (void)z1; }

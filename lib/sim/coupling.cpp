@@ -244,6 +244,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
 
   void team(int n) override { nteam = n; }
   void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) override { balance->slab(t, n, nz, z0, z1); }
+  void began(int t, int n, double seconds) override { balance->record_begin(t, n, seconds); }
   void timed(int t, int n, int64_t z, double seconds) override { balance->record(t, n, z, seconds); }
 
   // Resets the planes [frontier, q] of this thread's slab (q < z1).

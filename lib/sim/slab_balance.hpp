@@ -11,11 +11,15 @@
 // the split may follow the timing.
 //
 // Rule: each thread times each plane it steps (PlaneHook::timed: the rows, the
-// spreading of the meshes that begin there, the velocities and gathers of the plane
-// below); each plane's cost is smoothed over the steps (exponential average, weight
-// kWeight of the newest). A boundary between threads t and t + 1 moves by one plane
-// per step when that lowers the larger of the two slabs' estimated times by more
-// than kHysteresis of the two slabs' mean plane cost. The costs are per plane, not
+// spreading of the meshes that begin there and, from the slab's third plane on,
+// the velocities and gathers of the plane below) and, apart, its begin() (the
+// spreading of the meshes that reach into the slab from below: a cost of the slab's
+// lower boundary, which does not move with a plane). Each cost is smoothed over the
+// steps (exponential average, weight kWeight of the newest; a sample is first
+// clamped to kClamp times the estimate, so that a thread preempted during one plane
+// does not move the boundary). A boundary between threads t and t + 1 moves by one
+// plane per step when that lowers the larger of the two slabs' estimated times
+// (planes plus begin()) by more than kHysteresis of the two slabs' mean plane cost. The costs are per plane, not
 // per thread, so a plane far heavier than the others (a mesh's spreading is timed
 // on its first plane) is weighed as it is: the boundary rests on the better side of
 // it instead of flipping. A plane moved to a faster (or slower) thread is timed
@@ -35,6 +39,7 @@ class SlabBalance {
  public:
   static constexpr double kWeight = 0.125;
   static constexpr double kHysteresis = 0.5;
+  static constexpr double kClamp = 4.0;
   static constexpr int64_t kMinPlanes = 2;
 
   // Off: the even split every step (LBIB_OPT_SLAB_BALANCE = 0).
@@ -50,6 +55,7 @@ class SlabBalance {
     resize(n, nz);
     std::fill(served_.begin(), served_.end(), 0);
     std::fill(sample_.begin(), sample_.end(), -1.0);
+    std::fill(begin_sample_.begin(), begin_sample_.end(), 0.0);
   }
 
   // The slab [z0, z1) of thread t of n over nz planes (any thread, during the step):
@@ -72,6 +78,12 @@ class SlabBalance {
     sample_[size_t(z)] = seconds;
   }
 
+  // Thread t of n spent `seconds` in begin() (during the step, its own element).
+  void record_begin(int t, int n, double seconds) {
+    if (n != n_ || t < 0 || t >= n) return;
+    begin_sample_[size_t(t)] = seconds;
+  }
+
   // After a step in which every plane was timed: the costs, then the boundaries.
   void update() {
     if (n_ < 1) return;
@@ -80,16 +92,22 @@ class SlabBalance {
     bool served = true;
     for (int t = 0; t < n_; ++t) served = served && served_[size_t(t)] != 0;
     if (served) ++steps_;
-    for (int64_t z = 0; z < nz_; ++z) {
-      double& c = cost_[size_t(z)];
-      const double s = sample_[size_t(z)];
-      c = c < 0.0 ? s : (1.0 - kWeight) * c + kWeight * s;
-    }
+    auto smooth = [](double& c, double s) {
+      if (c < 0.0) {
+        c = s;
+      } else {
+        if (c > 0.0) s = std::min(s, kClamp * c);
+        c = (1.0 - kWeight) * c + kWeight * s;
+      }
+    };
+    for (int64_t z = 0; z < nz_; ++z) smooth(cost_[size_t(z)], sample_[size_t(z)]);
+    for (int t = 0; t < n_; ++t) smooth(begin_cost_[size_t(t)], std::max(0.0, begin_sample_[size_t(t)]));
     if (n_ < 2 || !enabled_ || !fixed_.empty() || nz_ < kMinPlanes * n_) return;
     for (int t = 0; t + 1 < n_; ++t) {
       const int64_t lo = cut_[size_t(t)], mid = cut_[size_t(t) + 1], hi = cut_[size_t(t) + 2];
-      const double a = sum(lo, mid), b = sum(mid, hi), now = std::max(a, b);
-      const double margin = kHysteresis * 0.5 * (a / double(mid - lo) + b / double(hi - mid));
+      const double pa = sum(lo, mid), pb = sum(mid, hi);
+      const double a = pa + begin_cost_[size_t(t)], b = pb + begin_cost_[size_t(t) + 1], now = std::max(a, b);
+      const double margin = kHysteresis * 0.5 * (pa / double(mid - lo) + pb / double(hi - mid));
       // t gives its top plane to t + 1, or t + 1 its bottom plane to t.
       const double down = cost_[size_t(mid - 1)], up = cost_[size_t(mid)];
       const bool can_down = mid - lo > kMinPlanes, can_up = hi - mid > kMinPlanes;
@@ -107,8 +125,9 @@ class SlabBalance {
   int64_t steps() const { return steps_; }
 
   // A fixed split (n + 1 increasing cuts from 0 to nz) for every step with n threads
-  // over nz planes, instead of the balanced one; empty: balanced again. For tests and
-  // benchmarks (any split gives the same results).
+  // over nz planes, instead of the balanced one (for another team size or box: the
+  // even split; no balancing while a fixed split is set); empty: balanced again. For
+  // tests and benchmarks (any split gives the same results).
   void fix(std::vector<int64_t> cuts) {
     fixed_ = std::move(cuts);
     n_ = -1;  // re-initialise at the next prepare()
@@ -133,6 +152,8 @@ class SlabBalance {
     for (int t = 0; t <= n; ++t) cut_[size_t(t)] = use_fixed ? fixed_[size_t(t)] : int64_t(t) * nz / n;
     cost_.assign(size_t(nz), -1.0);
     sample_.assign(size_t(nz), -1.0);
+    begin_cost_.assign(size_t(n), -1.0);
+    begin_sample_.assign(size_t(n), 0.0);
     served_.assign(size_t(n), 0);
   }
 
@@ -141,6 +162,7 @@ class SlabBalance {
   int64_t nz_ = -1;
   std::vector<int64_t> cut_, fixed_;
   std::vector<double> cost_, sample_;           // per plane: smoothed cost, this step's time
+  std::vector<double> begin_cost_, begin_sample_;  // per thread: the same for begin()
   mutable std::vector<unsigned char> served_;  // per thread: slab() gave it the prepared split
   int64_t steps_ = 0;
 };

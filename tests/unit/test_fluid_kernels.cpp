@@ -442,6 +442,14 @@ struct RecordingHook final : PlaneHook {
   std::vector<std::atomic<int>> timeds = std::vector<std::atomic<int>>(64);
   std::vector<int> timed_by = std::vector<int>(64, -1), timed_seq = std::vector<int>(64, -1);
   std::atomic<int> bad_seconds{0};
+  // began(): per thread, how often, and its sequence number.
+  std::vector<std::atomic<int>> begans = std::vector<std::atomic<int>>(8);
+  std::vector<int> began_seq = std::vector<int>(8, -1);
+  void began(int t, int, double seconds) override {
+    ++begans[size_t(t)];
+    began_seq[size_t(t)] = seq++;
+    if (!(seconds >= 0.0)) ++bad_seconds;
+  }
   void timed(int t, int, int64_t z, double seconds) override {
     ++timeds[size_t(z)];
     timed_by[size_t(z)] = t;
@@ -548,11 +556,23 @@ TEST(FluidKernels, PlaneHookSeesEachFinalPlaneOnce) {
           order += !(h.before_seq[size_t(z)] < h.plane_seq[size_t(z)]);
         }
         EXPECT_EQ(order, 0) << s.name << ", threads " << threads;
-        // timed() once per plane, after its before(), by a thread of the team, in
-        // plane order within a slab; times >= 0.
+        // timed() once per plane, after its before(), by the thread whose slab holds
+        // it, in plane order within a slab; began() once by each thread with planes,
+        // before its first plane; times >= 0.
         int timed = 0;
+        std::vector<int64_t> owner_cut(size_t(h.team_n) + 1);
+        for (int t = 0; t <= h.team_n; ++t)
+          owner_cut[size_t(t)] = h.cuts.size() == size_t(h.team_n) + 1 ? h.cuts[size_t(t)] : int64_t(t) * g.nz / h.team_n;
+        for (int t = 0; t < h.team_n; ++t) {
+          const bool has = owner_cut[size_t(t) + 1] > owner_cut[size_t(t)];
+          timed += h.begans[size_t(t)] != (has ? 1 : 0);
+          for (int64_t z = owner_cut[size_t(t)]; z < owner_cut[size_t(t) + 1]; ++z) {
+            timed += h.timed_by[size_t(z)] != t;
+            if (z == owner_cut[size_t(t)]) timed += !(h.began_seq[size_t(t)] < h.before_seq[size_t(z)]);
+          }
+        }
         for (int64_t z = 0; z < g.nz; ++z) {
-          timed += h.timeds[size_t(z)] != 1 || h.timed_by[size_t(z)] < 0 || h.timed_by[size_t(z)] >= h.team_n;
+          timed += h.timeds[size_t(z)] != 1;
           timed += !(h.before_seq[size_t(z)] < h.timed_seq[size_t(z)]);
           if (z > h.slab0[size_t(z)]) timed += !(h.timed_seq[size_t(z - 1)] < h.before_seq[size_t(z)]);
         }

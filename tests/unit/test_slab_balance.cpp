@@ -16,10 +16,17 @@ using lbib::sim::SlabBalance;
 
 // Runs `steps` steps of n threads over the planes with costs cost[z] (seconds of a
 // thread of speed 1), thread t running at speed[t], each plane's time scaled by
-// (1 + noise·ξ) with ξ uniform in [−1, 1]; returns the cuts after every step.
+// (1 + noise·ξ) with ξ uniform in [−1, 1] and, with probability spike_p, multiplied
+// by spike (the thread preempted during that plane); thread t > 0 spends
+// begin_cost[t] in begin() (meshes reaching into its slab from below). Returns the
+// cuts after every step.
+struct Extra {
+  std::vector<double> begin_cost;
+  double spike_p = 0.0, spike = 1.0;
+};
 std::vector<std::vector<int64_t>> run(SlabBalance& b, int n, const std::vector<double>& cost,
                                       const std::vector<double>& speed, int steps, double noise = 0.0,
-                                      unsigned seed = 1) {
+                                      unsigned seed = 1, const Extra& extra = Extra{}) {
   const int64_t nz = int64_t(cost.size());
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> xi(-1.0, 1.0);
@@ -29,7 +36,12 @@ std::vector<std::vector<int64_t>> run(SlabBalance& b, int n, const std::vector<d
     for (int t = 0; t < n; ++t) {
       int64_t z0 = 0, z1 = 0;
       b.slab(t, n, nz, z0, z1);
-      for (int64_t z = z0; z < z1; ++z) b.record(t, n, z, cost[size_t(z)] / speed[size_t(t)] * (1.0 + noise * xi(rng)));
+      if (size_t(t) < extra.begin_cost.size()) b.record_begin(t, n, extra.begin_cost[size_t(t)] / speed[size_t(t)]);
+      for (int64_t z = z0; z < z1; ++z) {
+        double sec = cost[size_t(z)] / speed[size_t(t)] * (1.0 + noise * xi(rng));
+        if (extra.spike_p > 0.0 && 0.5 * (1.0 + xi(rng)) < extra.spike_p) sec *= extra.spike;
+        b.record(t, n, z, sec);
+      }
     }
     b.update();
     history.push_back(b.cuts());
@@ -125,18 +137,53 @@ TEST(SlabBalance, RestsBesideAHeavyPlane) {
 // move needs the two estimates a plane and a half apart (4.7 % of a slab: a gain of
 // half a plane, the hysteresis, after the plane it moves), 2.1 standard deviations:
 // moves in fewer than 5 % of the steps (without the hysteresis a plane apart would
-// do, 1.4 standard deviations, about 11 %), and never more than a plane from even.
+// do, 1.4 standard deviations, about 11 %), and stays within two planes of even
+// (excursions of 3.1 % of a slab per plane: 2 planes ≈ 3 standard deviations).
 TEST(SlabBalance, NoiseAloneMovesLittle) {
   SlabBalance b;
   const std::vector<double> cost(64, 1e-4);
   const auto h = run(b, 2, cost, {1.0, 1.0}, 2000, 0.60, 7u);
   int moves = 0;
   for (size_t s = 0; s < h.size(); ++s) {
+    EXPECT_GE(h[s][1], 30);
+    EXPECT_LE(h[s][1], 34);
+    moves += s > 0 && h[s][1] != h[s - 1][1];
+  }
+  EXPECT_LT(moves, 100);
+}
+
+// A thread preempted during single planes (probability 0.002 per plane and step, 50
+// times the plane's time: ~7 such planes in 50 steps, each worth 50 planes): the
+// clamp to 4× the estimate keeps one such sample from raising a slab's estimate by
+// more than 0.375 of a plane, below what a move needs (a plane and a half apart), so
+// the split stays within a plane of even and rarely moves.
+TEST(SlabBalance, PreemptedPlanesDoNotMoveTheSplit) {
+  SlabBalance b;
+  const std::vector<double> cost(64, 1e-4);
+  Extra ex;
+  ex.spike_p = 0.002;
+  ex.spike = 50.0;
+  const auto h = run(b, 2, cost, {1.0, 1.0}, 2500, 0.05, 3u, ex);
+  int moves = 0;
+  for (size_t s = 0; s < h.size(); ++s) {
     EXPECT_GE(h[s][1], 31);
     EXPECT_LE(h[s][1], 33);
     moves += s > 0 && h[s][1] != h[s - 1][1];
   }
-  EXPECT_LT(moves, 100);
+  EXPECT_LT(moves, 25);  // 1 %
+}
+
+// The spreading of meshes that reach into a slab from below is timed apart (begin())
+// and counts for that slab without moving with its planes: thread 1 with 10 planes'
+// worth of it balances at 64 − c + 10 = c, c = 37.
+TEST(SlabBalance, BeginCostStaysWithItsSlab) {
+  SlabBalance b;
+  const std::vector<double> cost(64, 1e-4);
+  Extra ex;
+  ex.begin_cost = {0.0, 10e-4};
+  const auto h = run(b, 2, cost, {1.0, 1.0}, 200, 0.0, 1u, ex);
+  EXPECT_EQ(h.back()[1], 37);
+  for (size_t s = 50; s < h.size(); ++s) EXPECT_EQ(h[s][1], 37) << "step " << s;
 }
 
 // A very slow thread keeps kMinPlanes planes; three threads with a slow middle one:
@@ -153,6 +200,18 @@ TEST(SlabBalance, KeepsTheMinimumSlabAndBalancesEveryBoundary) {
   EXPECT_LE(h3.back()[1], 26);
   EXPECT_GE(h3.back()[2], 38);
   EXPECT_LE(h3.back()[2], 39);
+  // A slab that loses planes at both ends in the same updates stops at the minimum.
+  for (const auto& speeds : {std::vector<double>{1.0, 0.01, 1.0}, std::vector<double>{1.0, 0.01, 0.01, 1.0}}) {
+    SlabBalance bm;
+    const int n = int(speeds.size());
+    const auto hm = run(bm, n, cost, speeds, 400);
+    for (const auto& c : hm)
+      for (int t = 0; t < n; ++t) EXPECT_GE(c[size_t(t) + 1] - c[size_t(t)], SlabBalance::kMinPlanes);
+    for (int t = 1; t + 1 < n; ++t) EXPECT_EQ(hm.back()[size_t(t) + 1] - hm.back()[size_t(t)], SlabBalance::kMinPlanes);
+    // the fast outer threads share the rest evenly (within one plane each)
+    const int64_t first = hm.back()[1], last = 64 - hm.back()[size_t(n) - 1];
+    EXPECT_LE(std::abs(first - last), 1);
+  }
 }
 
 // Fewer planes than kMinPlanes per thread (thin boxes, slabs of 0 or 1 plane): the
