@@ -267,6 +267,24 @@ def test_cells_of_one_shape_share_their_reference():
         assert sim.add_mesh([[3.0, 4.0, 5.0]]).get("reference_sharers") == 0
 
 
+def test_slab_balance_option_changes_no_result():
+    # LBIB_OPT_SLAB_BALANCE (planes per thread by measured cost, or the even split)
+    # changes how the threads share a step with meshes, never a bit of the result.
+    def run(balance):
+        with lbib.Sim((24, 24, 32)) as sim:
+            sim.set_option("num_threads", 2)
+            sim.set_option("slab_balance", balance)
+            assert sim.get_option("slab_balance") == balance
+            sim.set_option("body_force", (2e-5, 0, 0))
+            for k, z in enumerate((4.0, 12.5, 21.0, 29.5)):
+                m = sim.add_rbc((6 + 4 * k, 12, z), 4.0, 2)
+                m.set("model", "skalak")
+                m.set("ks", 2e-3)
+            sim.step(12)
+            return sim.copy("velocity")
+    assert np.array_equal(run(1), run(0))
+
+
 # ---------------------------------------------------------------------------------
 # Errors: every refusal raises its subclass with the library's message, changes nothing
 # ---------------------------------------------------------------------------------
