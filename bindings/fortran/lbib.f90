@@ -85,6 +85,7 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_REPORT_TIME_FLUID = 110
   integer(c_int32_t), parameter :: LBIB_REPORT_TIME_INTERP = 111
   integer(c_int32_t), parameter :: LBIB_REPORT_TIME_GUARDS = 112
+  integer(c_int32_t), parameter :: LBIB_REPORT_TIME_WAIT = 113
 
   ! ---- enum lbib_collision -------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_COLLISION_BGK = 0

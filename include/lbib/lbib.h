@@ -142,7 +142,10 @@ enum lbib_report {
     LBIB_REPORT_TIME_SPREAD = 109,    /* spreading (eq. 6.5) and the force field's reset */
     LBIB_REPORT_TIME_FLUID = 110,     /* collision, streaming and boundaries */
     LBIB_REPORT_TIME_INTERP = 111,    /* velocity on the nodes' supports, interpolation (eq. 6.6), node update */
-    LBIB_REPORT_TIME_GUARDS = 112     /* full guard checks and rollback copies */
+    LBIB_REPORT_TIME_GUARDS = 112,    /* full guard checks and rollback copies */
+    LBIB_REPORT_TIME_WAIT = 113       /* steps with meshes: the threads waiting for each other halfway
+                                         through the fluid step (the imbalance of the split of the
+                                         planes, LBIB_OPT_SLAB_BALANCE), averaged over the threads */
 };
 
 enum lbib_collision {

@@ -821,7 +821,9 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         hook->timed(t, nt, z, std::chrono::duration<double>(now - last).count());
         last = now;
       }
+      last = std::chrono::steady_clock::now();  // (an empty slab arrives at once)
 #pragma omp barrier
+      hook->waited(t, nt, std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count());
       if (z1 > z0) hook->plane(z0, z0, z1);
       if (z1 - 1 > z0) hook->plane(z1 - 1, z0, z1);
     }

@@ -107,6 +107,7 @@ inline double viscosity(double tau) { return (tau - 0.5) / 3.0; }
 // since its previous began() or timed() call (before(z), the rows, plane(z − 1)),
 // so that a hook can balance the next step's split by the planes' costs. The work
 // after the barrier (the slab's first and last planes told final) is in neither.
+// waited(t, n, seconds): the seconds thread t waited at that barrier.
 struct PlaneHook {
   virtual void team(int n) { (void)n; }
   virtual void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) {
@@ -115,6 +116,7 @@ struct PlaneHook {
   }
   virtual void began(int t, int n, double seconds) { (void)t, (void)n, (void)seconds; }
   virtual void timed(int t, int n, int64_t z, double seconds) { (void)t, (void)n, (void)z, (void)seconds; }
+  virtual void waited(int t, int n, double seconds) { (void)t, (void)n, (void)seconds; }
   virtual void begin(int64_t z0, int64_t z1) { (void)z0, (void)z1; }
   virtual void before(int64_t z, int64_t z0, int64_t z1) { (void)z, (void)z0, (void)z1; }
   virtual void plane(int64_t z, int64_t z0, int64_t z1) = 0;

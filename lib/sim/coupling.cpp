@@ -176,7 +176,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
   // Per thread (a cache line each): seconds spreading and interpolating, and the
   // first plane of the slab not yet reset.
   struct alignas(64) Thread {
-    double spread_s = 0.0, interp_s = 0.0;
+    double spread_s = 0.0, interp_s = 0.0, wait_s = 0.0;
     int64_t frontier = 0;
     // (first plane, mesh, last plane in the slab) of begin(), sized before the step:
     // nothing inside the parallel region allocates (an exception there is fatal).
@@ -246,6 +246,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
   void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) override { balance->slab(t, n, nz, z0, z1); }
   void began(int t, int n, double seconds) override { balance->record_begin(t, n, seconds); }
   void timed(int t, int n, int64_t z, double seconds) override { balance->record(t, n, z, seconds); }
+  void waited(int, int, double seconds) override { me().wait_s += seconds; }
 
   // Resets the planes [frontier, q] of this thread's slab (q < z1).
   void ensure_reset(Thread& th, int64_t q) {
@@ -320,7 +321,7 @@ struct PlaneCoupling final : fluid::PlaneHook {
 }  // namespace
 
 int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads,
-                                       double& spread_seconds, double& interp_seconds) {
+                                       double& spread_seconds, double& interp_seconds, double& wait_seconds) {
   gathered_.assign(list.size(), 0);
   for (const auto& [id, m] : list) {
     (void)id;
@@ -352,13 +353,15 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
       const int64_t bad = fl.step(relax_, hook.F, body_.data(), threads_, &hook);
       slab_balance_.update();
       if (bad < 0) force_incremental_ = true;
-      double sp = 0.0, ip = 0.0;
+      double sp = 0.0, ip = 0.0, wt = 0.0;
       for (const auto& th : hook.threads) {
         sp += th.spread_s;
         ip += th.interp_s;
+        wt += th.wait_s;
       }
       spread_seconds = before + sp / double(hook.nteam);
       interp_seconds = ip / double(hook.nteam);
+      wait_seconds = wt / double(hook.nteam);
       return bad;
     });
   });

@@ -294,7 +294,8 @@ double Simulation::report(int key) const {
     case LBIB_REPORT_TIME_SPREAD:
     case LBIB_REPORT_TIME_FLUID:
     case LBIB_REPORT_TIME_INTERP:
-    case LBIB_REPORT_TIME_GUARDS: return time_[size_t(key - LBIB_REPORT_TIME_STEP)];
+    case LBIB_REPORT_TIME_GUARDS:
+    case LBIB_REPORT_TIME_WAIT: return time_[size_t(key - LBIB_REPORT_TIME_STEP)];
     default: fail(LBIB_EINVAL, "key ", key, " is not a real option or report");
   }
 }

@@ -407,11 +407,12 @@ void Simulation::step_once() {
   //       the interpolation happen inside the fluid step, plane by plane.
   if (active && nm == 0) refresh_static_force();
   lap(2);
-  double spread_seconds = 0.0, interp_seconds = 0.0;
+  double spread_seconds = 0.0, interp_seconds = 0.0, wait_seconds = 0.0;
   const int64_t bad_cell =
-      nm > 0 ? fluid_step_coupled(dom, list, nthreads, spread_seconds, interp_seconds) : with_fluid([&](auto& fl) {
-        return fl.step(relax_, active ? force_.data() : nullptr, body_.data(), threads_);
-      });
+      nm > 0 ? fluid_step_coupled(dom, list, nthreads, spread_seconds, interp_seconds, wait_seconds)
+             : with_fluid([&](auto& fl) {
+                 return fl.step(relax_, active ? force_.data() : nullptr, body_.data(), threads_);
+               });
   if (bad_cell >= 0) {
     const int64_t x = bad_cell % grid_.nx, y = (bad_cell / grid_.nx) % grid_.ny, z = bad_cell / (grid_.nx * grid_.ny);
     fail(LBIB_EUNSTABLE, "density is not finite or not positive at cell (", x, ", ", y, ", ", z, ") at step ", step_,
@@ -419,10 +420,12 @@ void Simulation::step_once() {
   }
   last_body_ = body_;
   lap(3);
-  // (The coupling's shares of the fluid step are spreading's and interpolation's.)
-  time_[3] -= spread_seconds + interp_seconds;
+  // (The coupling's shares of the fluid step are spreading's and interpolation's,
+  // and the threads' wait halfway through it is the wait's.)
+  time_[3] -= spread_seconds + interp_seconds + wait_seconds;
   time_[2] += spread_seconds;
   time_[4] += interp_seconds;
+  time_[6] += wait_seconds;
   // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6), explicit
   //       Euler (eq. 6.12): the meshes not gathered during the fluid step.
   const double speed2 = nm > 0 ? interpolate_meshes(dom, list, nthreads) : 0.0;

@@ -197,7 +197,7 @@ class Simulation {
   uint64_t prepare_spread();  // returns the stamp of the rows to reset
   void reset_spread_rows(int64_t r0, int64_t r1, uint64_t old);
   int64_t fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, double& spread_seconds,
-                             double& interp_seconds);
+                             double& interp_seconds, double& wait_seconds);
   double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
@@ -233,8 +233,9 @@ class Simulation {
   SlabBalance slab_balance_;       // planes per thread of the coupled step (slab_balance.hpp)
   bool force_incremental_ = false;
   // Wall-clock seconds per part of the step, summed over all steps
-  // (LBIB_REPORT_TIME_*): step, forces, spreading, fluid, interpolation, guards.
-  std::array<double, 6> time_{};
+  // (LBIB_REPORT_TIME_*): step, forces, spreading, fluid, interpolation, guards,
+  // waiting halfway through a coupled fluid step.
+  std::array<double, 7> time_{};
   bool vtk_float64_ = false;
   bool vtk_compress_ = true;
 

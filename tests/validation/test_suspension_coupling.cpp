@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <string>
@@ -204,11 +205,16 @@ TEST(SuspensionCoupling, StepClocksAddUp) {
   LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP, &before));
   EXPECT_EQ(before, 0.0);
   LBIB_ASSERT_OK(lbib_sim_step(s, 10));
-  double t[6];
-  for (int k = 0; k < 6; ++k) LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP + k, &t[k]));
+  double t[7];
+  for (int k = 0; k < 7; ++k) LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP + k, &t[k]));
+  EXPECT_EQ(LBIB_REPORT_TIME_WAIT, LBIB_REPORT_TIME_STEP + 6);
   double parts = 0;
-  for (int k = 1; k < 6; ++k) {
-    EXPECT_GT(t[k], 0.0) << "part " << k;
+  for (int k = 1; k < 7; ++k) {
+    if (k < 6) {
+      EXPECT_GT(t[k], 0.0) << "part " << k;
+    } else {
+      EXPECT_GE(t[k], 0.0) << "part " << k;  // (the wait is 0 on one thread)
+    }
     parts += t[k];
   }
   EXPECT_LE(parts, t[0]);
@@ -217,6 +223,33 @@ TEST(SuspensionCoupling, StepClocksAddUp) {
   double after = 0;
   LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP, &after));
   EXPECT_GT(after, t[0]);
+}
+
+// The wait clock takes the threads' wait at the halfway barrier out of the fluid
+// part. With a split of 2 planes against 30 (fixed), thread 0 has about 1/15 of
+// thread 1's work before the barrier and waits for the rest: averaged over the two
+// threads, the wait is nearly half of the time before the barrier, which is most of
+// the fluid step (with spreading and interpolation; 26–31 % of fluid + spreading +
+// interpolation + wait measured on one and on two cores). Bound: a sixth.
+TEST(SuspensionCoupling, WaitClockTakesTheImbalanceOutOfTheFluidPart) {
+  auto parts = [](bool skewed) {
+    Sim s(24, 24, 32);
+    build(s, 0);
+    EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 2), LBIB_OK);
+    EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 0), LBIB_OK);
+    if (skewed) s.get()->sim.fix_slabs({0, 2, 32});
+    EXPECT_EQ(lbib_sim_step(s, 20), LBIB_OK) << lbib_last_error();
+    std::array<double, 7> t{};
+    for (int k = 0; k < 7; ++k) EXPECT_EQ(lbib_sim_get_real(s, LBIB_REPORT_TIME_STEP + k, &t[size_t(k)]), LBIB_OK);
+    return t;  // step, forces, spread, fluid, interp, guards, wait
+  };
+  const auto skew = parts(true);
+  const double in_step = skew[2] + skew[3] + skew[4] + skew[6];
+  EXPECT_GT(skew[6], in_step / 6.0) << "wait " << skew[6] << " of " << in_step;
+  EXPECT_GT(skew[3], 0.0);
+  // The wait is taken out of the fluid part, not counted twice: the parts stay
+  // within the whole.
+  EXPECT_LE(skew[1] + skew[2] + skew[3] + skew[4] + skew[5] + skew[6], skew[0]);
 }
 
 }  // namespace

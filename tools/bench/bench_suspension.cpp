@@ -15,6 +15,8 @@
 //   forces  membrane forces and the per-node checks
 //   spread  eq. 6.5 and the reset of the cells spread into the step before
 //   interp  u on the supports, eq. 6.6, node update
+//   wait    the threads waiting for each other halfway through the fluid step (not
+//           in fluid, so that fluid is the fluid's own work)
 //   IBM share = (forces + spread + interp) / fluid   (issue 7's target: <= 100 %)
 // With meshes, spreading and most of the interpolation run inside the fluid step
 // (lib/sim/coupling.cpp); the library's clocks move the threads' time there to
@@ -62,7 +64,7 @@ struct Config {
 };
 
 struct Parts {
-  double step = 0, forces = 0, spread = 0, fluid = 0, interp = 0, guards = 0;  // seconds per step
+  double step = 0, forces = 0, spread = 0, fluid = 0, interp = 0, guards = 0, wait = 0;  // seconds per step
   int64_t cells = 0, nodes = 0, lattice = 0;
   double fraction = 0;
   double copies = 0;  // copies of the reference data (Σ 1/LBIB_MESH_REFERENCE_SHARERS)
@@ -87,6 +89,7 @@ Parts read_times(lbib_sim* s) {
   p.fluid = report(s, LBIB_REPORT_TIME_FLUID);
   p.interp = report(s, LBIB_REPORT_TIME_INTERP);
   p.guards = report(s, LBIB_REPORT_TIME_GUARDS);
+  p.wait = report(s, LBIB_REPORT_TIME_WAIT);
   return p;
 }
 
@@ -99,6 +102,7 @@ Parts per_step(const Parts& a, const Parts& b, int steps) {
   d.fluid = (b.fluid - a.fluid) / steps;
   d.interp = (b.interp - a.interp) / steps;
   d.guards = (b.guards - a.guards) / steps;
+  d.wait = (b.wait - a.wait) / steps;
   return d;
 }
 
@@ -270,16 +274,17 @@ int main(int argc, char** argv) {
               "interp) / fluid\n\n");
 
   std::printf("parts of the step (ms) and per-node costs (ns per node per step, wall time on %d threads)\n", threads);
-  std::printf("  %-7s %8s %8s %8s %8s %8s %8s | %10s %10s %10s | %s\n", "stencil", "step", "fluid", "forces", "spread",
-              "interp", "guards", "forces/nd", "spread/nd", "interp/nd", "huge pages MB: before -> stepping of anonymous");
+  std::printf("  %-7s %8s %8s %8s %8s %8s %8s %8s | %10s %10s %10s | %s\n", "stencil", "step", "fluid", "forces",
+              "spread", "interp", "guards", "wait", "forces/nd", "spread/nd", "interp/nd",
+              "huge pages MB: before -> stepping of anonymous");
   int k = 0;
   for (int st : {LBIB_STENCIL_PHI2, LBIB_STENCIL_PHI3, LBIB_STENCIL_PHI4, LBIB_STENCIL_PHI4C}) {
     const Parts& p = rows[size_t(k++)];
     const double nd = double(p.nodes);
-    std::printf("  %-7s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f | %10.1f %10.1f %10.1f | %.0f -> %.0f of %.0f\n",
+    std::printf("  %-7s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f | %10.1f %10.1f %10.1f | %.0f -> %.0f of %.0f\n",
                 stencil_name(st), 1e3 * p.step, 1e3 * p.fluid, 1e3 * p.forces, 1e3 * p.spread, 1e3 * p.interp,
-                1e3 * p.guards, 1e9 * p.forces / nd, 1e9 * p.spread / nd, 1e9 * p.interp / nd, p.before.huge_mb,
-                p.stepping.huge_mb, p.stepping.anon_mb);
+                1e3 * p.guards, 1e3 * p.wait, 1e9 * p.forces / nd, 1e9 * p.spread / nd, 1e9 * p.interp / nd,
+                p.before.huge_mb, p.stepping.huge_mb, p.stepping.anon_mb);
   }
 
   // Membrane terms: the forces part with one term on, minus the same with none.
@@ -323,7 +328,7 @@ int main(int argc, char** argv) {
   // the lower half only, the even split leaves the IBM work to one thread.
   if (threads >= 2) {
     std::printf("\nsplit of the planes between the threads (phi2, option LBIB_OPT_SLAB_BALANCE)\n");
-    std::printf("  %-34s %8s %8s %8s %10s\n", "scene, split", "cells", "step ms", "fluid", "IBM share");
+    std::printf("  %-34s %8s %8s %8s %8s %10s\n", "scene, split", "cells", "step ms", "fluid", "wait", "IBM share");
     for (const bool half : {false, true})
       for (const int64_t bal : {0, 1}) {
         Config c = base;
@@ -332,8 +337,8 @@ int main(int argc, char** argv) {
         const Parts p = measure(c, steps, reps);
         const std::string name = std::string(half ? "cells in the lower half" : "the scene above") +
                                  (bal ? ", balanced" : ", even");
-        std::printf("  %-34s %8lld %8.3f %8.3f %9.0f%%\n", name.c_str(), (long long)p.cells, 1e3 * p.step,
-                    1e3 * p.fluid, 100.0 * p.ibm() / p.fluid);
+        std::printf("  %-34s %8lld %8.3f %8.3f %8.3f %9.0f%%\n", name.c_str(), (long long)p.cells, 1e3 * p.step,
+                    1e3 * p.fluid, 1e3 * p.wait, 100.0 * p.ibm() / p.fluid);
       }
   }
 

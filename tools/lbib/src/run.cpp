@@ -526,12 +526,13 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
     std::printf("  timing      %s stepping, %s writing and checking\n", duration(stepping).c_str(),
                 duration(std::max(0.0, wall - stepping)).c_str());
     // Where the stepping went, by the library's own clocks (LBIB_REPORT_TIME_*).
-    double tp[6] = {0, 0, 0, 0, 0, 0};
-    for (int k = 0; k < 6; ++k) lbib_sim_get_real(sim, LBIB_REPORT_TIME_STEP + k, &tp[k]);
+    double tp[7] = {0, 0, 0, 0, 0, 0, 0};
+    for (int k = 0; k < 7; ++k) lbib_sim_get_real(sim, LBIB_REPORT_TIME_STEP + k, &tp[k]);
     if (tp[0] > 0) {
       auto pc = [&](double v) { return num(100.0 * v / tp[0], 2) + " %"; };
-      std::printf("  step parts  fluid %s, membrane forces %s, spreading %s, interpolation %s, guards %s\n",
-                  pc(tp[3]).c_str(), pc(tp[1]).c_str(), pc(tp[2]).c_str(), pc(tp[4]).c_str(), pc(tp[5]).c_str());
+      std::printf("  step parts  fluid %s, membrane forces %s, spreading %s, interpolation %s, guards %s%s\n",
+                  pc(tp[3]).c_str(), pc(tp[1]).c_str(), pc(tp[2]).c_str(), pc(tp[4]).c_str(), pc(tp[5]).c_str(),
+                  tp[6] > 0 ? (", threads waiting " + pc(tp[6])).c_str() : "");
     }
     // The library's self-report: how close each method is to where it fails.
     double margin = 0, balance = 0;
