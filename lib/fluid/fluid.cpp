@@ -806,24 +806,27 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       hook->slab(t, nt, nz, z0, z1);
       assert(0 <= z0 && z0 <= z1 && z1 <= nz);  // (bounds only; that the slabs tile is the hook's contract)
       if (t == 0) hook->team(nt);
+      // Seconds since the last call (one clock read per call).
       auto last = std::chrono::steady_clock::now();
+      auto lap = [&last] {
+        const auto now = std::chrono::steady_clock::now();
+        const double s = std::chrono::duration<double>(now - last).count();
+        last = now;
+        return s;
+      };
       if (z1 > z0) {
         hook->begin(z0, z1);
-        const auto now = std::chrono::steady_clock::now();
-        hook->began(t, nt, std::chrono::duration<double>(now - last).count());
-        last = now;
+        hook->began(t, nt, lap());
       }
       for (int64_t z = z0; z < z1; ++z) {
         hook->before(z, z0, z1);
         for (int64_t r = z * ny; r < (z + 1) * ny; ++r) row(r);
         if (z - 1 > z0) hook->plane(z - 1, z0, z1);
-        const auto now = std::chrono::steady_clock::now();
-        hook->timed(t, nt, z, std::chrono::duration<double>(now - last).count());
-        last = now;
+        hook->timed(t, nt, z, lap());
       }
-      last = std::chrono::steady_clock::now();  // (an empty slab arrives at once)
+      lap();  // (an empty slab arrives at once)
 #pragma omp barrier
-      hook->waited(t, nt, std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count());
+      hook->waited(t, nt, lap());
       if (z1 > z0) hook->plane(z0, z0, z1);
       if (z1 - 1 > z0) hook->plane(z1 - 1, z0, z1);
     }

@@ -108,11 +108,13 @@ inline double viscosity(double tau) { return (tau - 0.5) / 3.0; }
 // so that a hook can balance the next step's split by the planes' costs. The work
 // after the barrier (the slab's first and last planes told final) is in neither.
 // waited(t, n, seconds): the seconds thread t waited at that barrier.
+// The first plane of slab t of the even split of nz planes into n slabs (t = n: nz).
+inline int64_t even_cut(int t, int n, int64_t nz) { return int64_t(t) * nz / n; }
 struct PlaneHook {
   virtual void team(int n) { (void)n; }
   virtual void slab(int t, int n, int64_t nz, int64_t& z0, int64_t& z1) {
-    z0 = int64_t(t) * nz / n;
-    z1 = int64_t(t + 1) * nz / n;
+    z0 = even_cut(t, n, nz);
+    z1 = even_cut(t + 1, n, nz);
   }
   virtual void began(int t, int n, double seconds) { (void)t, (void)n, (void)seconds; }
   virtual void timed(int t, int n, int64_t z, double seconds) { (void)t, (void)n, (void)z, (void)seconds; }

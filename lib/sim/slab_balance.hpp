@@ -11,27 +11,29 @@
 // the split may follow the timing.
 //
 // Rule: each thread times each plane it steps (PlaneHook::timed: the rows, the
-// spreading of the meshes that begin there and, from the slab's third plane on,
-// the velocities and gathers of the plane below) and, apart, its begin() (the
-// spreading of the meshes that reach into the slab from below: a cost of the slab's
-// lower boundary, which does not move with a plane). Each cost is smoothed over the
-// steps (exponential average, weight kWeight of the newest; a sample is first
-// clamped to kClamp times the estimate, so that a thread preempted during one plane
-// does not move the boundary). A boundary between threads t and t + 1 moves by one
-// plane per step when that lowers the larger of the two slabs' estimated times
-// (planes plus begin()) by more than kHysteresis of the two slabs' mean plane cost. The costs are per plane, not
-// per thread, so a plane far heavier than the others (a mesh's spreading is timed
-// on its first plane) is weighed as it is: the boundary rests on the better side of
-// it instead of flipping. A plane moved to a faster (or slower) thread is timed
-// there from the next step on, so a difference in speed between the cores is
-// followed too. No move takes a slab below kMinPlanes planes; with fewer than
-// kMinPlanes planes per thread the even split stays. A change of the thread count or
-// of nz, and enable() or fix(), start from the even (or the fixed) split again.
+// spreading of the meshes that begin there and, from the slab's third plane on, the
+// velocities and gathers of the plane below) and, apart, its begin() (the spreading of
+// the meshes that reach into the slab from below: a cost of the slab's lower boundary,
+// which does not move with a plane). Each cost is smoothed over the steps (exponential
+// average, weight kWeight of the newest; a sample is first clamped to kClamp times the
+// estimate, so that a thread preempted during one plane does not move the boundary). A
+// boundary between threads t and t + 1 moves by one plane per step when that lowers
+// the larger of the two slabs' estimated times (planes plus begin()) by more than
+// kHysteresis of the two slabs' mean plane cost. The costs are per plane, not per
+// thread, so a plane far heavier than the others (a mesh's spreading is timed on its
+// first plane) is weighed as it is: the boundary rests on the better side of it
+// instead of flipping. A plane moved to a faster (or slower) thread is timed there
+// from the next step on, so a difference in speed between the cores is followed too.
+// No move takes a slab below kMinPlanes planes; with fewer than kMinPlanes planes per
+// thread the even split stays. A change of the thread count or of nz, and enable() or
+// fix(), start from the even (or the fixed) split again.
 #pragma once
 
 #include <algorithm>
 #include <cstdint>
 #include <vector>
+
+#include "fluid/fluid.hpp"
 
 namespace lbib::sim {
 
@@ -66,8 +68,8 @@ class SlabBalance {
       z1 = cut_[size_t(t) + 1];
       served_[size_t(t)] = 1;  // (each thread its own element)
     } else {
-      z0 = int64_t(t) * nz / n;
-      z1 = int64_t(t + 1) * nz / n;
+      z0 = fluid::even_cut(t, n, nz);
+      z1 = fluid::even_cut(t + 1, n, nz);
     }
   }
 
@@ -149,7 +151,7 @@ class SlabBalance {
     const bool use_fixed = fixed_.size() == size_t(n) + 1 && fixed_.front() == 0 && fixed_.back() == nz &&
                            std::is_sorted(fixed_.begin(), fixed_.end());
     cut_.assign(size_t(n) + 1, 0);
-    for (int t = 0; t <= n; ++t) cut_[size_t(t)] = use_fixed ? fixed_[size_t(t)] : int64_t(t) * nz / n;
+    for (int t = 0; t <= n; ++t) cut_[size_t(t)] = use_fixed ? fixed_[size_t(t)] : fluid::even_cut(t, n, nz);
     cost_.assign(size_t(nz), -1.0);
     sample_.assign(size_t(nz), -1.0);
     begin_cost_.assign(size_t(n), -1.0);

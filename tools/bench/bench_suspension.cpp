@@ -136,10 +136,11 @@ lbib_sim* build(const Config& c, Parts& info) {
   const int layers = c.layers > 0 ? c.layers : auto_layers(c, vol, n_side);
   const double dz = double(c.N) / layers;
   std::vector<int32_t> ids;
-  for (int l = 0; l < layers; ++l)
+  // (lower_half: only the layers whose slot lies below z = N/2)
+  const int last_layer = c.lower_half ? std::min(layers, int(0.5 * double(c.N) / dz + 1e-9)) : layers;
+  for (int l = 0; l < last_layer; ++l)
     for (int j = 0; j < n_side; ++j)
       for (int i = 0; i < n_side; ++i) {
-        if (c.lower_half && dz * (l + 1) > 0.5 * double(c.N)) continue;  // the layer's slot reaches z > N/2
         const double shift = (l % 2) * 0.5 * dx;  // staggered layers
         const double ctr[3] = {dx * (i + 0.5) + shift + 0.13 * ((i + j) % 3),
                                dx * (j + 0.5) + shift - 0.11 * ((i + l) % 2), dz * (l + 0.5) + 0.07 * ((j + l) % 3)};
