@@ -116,7 +116,7 @@ inline __attribute__((always_inline)) void moment_sums(const double* f, double& 
 //   `&&` would make the second compare conditional, and a floating-point compare
 //   may trap, so GCC would not if-convert the body).
 template <Collision C, bool HasField, bool Blocked, class Real, int... I>
-void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, const double* __restrict frow,
+void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, int64_t gap, const double* __restrict frow,
                     const Real* bF, const Coeffs<Real>& k, Real* __restrict rho_buf, int& bad, int& suspect,
                     Each<I, Real*>... pp) {
   const Real bF0 = bF[0], bF1 = bF[1], bF2 = bF[2];
@@ -156,7 +156,8 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, co
   if constexpr (Blocked) {
     int64_t xb = x0;
     for (; xb + V <= x1; xb += V) {
-      ((__builtin_prefetch(pp + xb + ahead, 1, 3)), ...);
+      const int64_t at = xb + ahead < x1 ? xb + ahead : xb + ahead + gap;
+      ((__builtin_prefetch(pp + at, 1, 3)), ...);
 #pragma GCC ivdep
       for (int64_t x = xb; x < xb + V; ++x) LBIB_FLUID_CELL(x)
     }
@@ -172,16 +173,16 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, co
 
 template <Collision C, bool HasField, class Real, int... I>
 inline void run_cells_unpack(std::integer_sequence<int, I...> seq, Real* const* p, int64_t x0, int64_t x1,
-                             const double* frow, const Real* bF, const Coeffs<Real>& k, Real* rho_buf, int& bad,
+                             int64_t gap, const double* frow, const Real* bF, const Coeffs<Real>& k, Real* rho_buf, int& bad,
                              int& suspect) {
   constexpr bool blocked = !(C == Collision::MRT && sizeof(Real) == 8);
-  run_cells_impl<C, HasField, blocked, Real>(seq, x0, x1, frow, bF, k, rho_buf, bad, suspect, p[I]...);
+  run_cells_impl<C, HasField, blocked, Real>(seq, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect, p[I]...);
 }
 
 template <Collision C, bool HasField, class Real>
-inline void run_cells(Real* const* p, int64_t x0, int64_t x1, const double* frow, const Real* bF,
+inline void run_cells(Real* const* p, int64_t x0, int64_t x1, int64_t gap, const double* frow, const Real* bF,
                       const Coeffs<Real>& k, Real* rho_buf, int& bad, int& suspect) {
-  run_cells_unpack<C, HasField, Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, frow, bF, k, rho_buf, bad,
+  run_cells_unpack<C, HasField, Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, gap, frow, bF, k, rho_buf, bad,
                                       suspect);
 }
 
@@ -752,8 +753,13 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         }
       };
       if (wrap_x) ghost_copy(true);
-      for (int64_t j = run_begin_[size_t(r)]; j < run_begin_[size_t(r + 1)]; ++j)
-        run_cells<C, HasField>(p, runs_[size_t(j)].x0, runs_[size_t(j)].x1, frow, bF, k, rho_buf.data(), bad, suspect);
+      for (int64_t j = run_begin_[size_t(r)], je = run_begin_[size_t(r + 1)]; j < je; ++j) {
+        // (gap: from this run's end to the next run of the row, where the prefetch
+        // ahead continues; after the last run it runs on into the next row)
+        const int64_t x0 = runs_[size_t(j)].x0, x1 = runs_[size_t(j)].x1;
+        const int64_t gap = j + 1 < je ? runs_[size_t(j + 1)].x0 - x1 : 0;
+        run_cells<C, HasField>(p, x0, x1, gap, frow, bF, k, rho_buf.data(), bad, suspect);
+      }
       if (wrap_x) ghost_copy(false);
       // Halfway bounce-back on the links into walls and solids: the kernel stored
       // post-collision q of x in the slot the next step does not read; move it (with
