@@ -15,6 +15,13 @@ namespace {
 
 bool finite3(const double* v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
+// Are all n values finite? (The same answer as a std::isfinite per value.)
+bool all_finite(const double* __restrict v, int64_t n) {
+  int64_t bad = 0;
+  for (int64_t i = 0; i < n; ++i) bad |= int64_t(!(v[i] - v[i] == 0.0));
+  return bad == 0;
+}
+
 const char* face_name(int face) {
   static const char* names[6] = {"XMIN", "XMAX", "YMIN", "YMAX", "ZMIN", "ZMAX"};
   return face >= 0 && face < 6 ? names[face] : "?";
@@ -373,12 +380,19 @@ void Simulation::step_once() {
         }
         for (size_t i = 0; i < F.size(); ++i) F[i] += m.held[i];
       }
+      // Any non-finite force or position, in one branch-free pass (v − v is 0 for
+      // every finite v and NaN otherwise; a vectorised OR of compares): the per-node
+      // tests in node order, which name the first bad node, run only when it fails.
+      const int64_t nn = m.nodes();
+      if (!all_finite(F.data(), 3 * nn) || !all_finite(m.x.data(), 3 * nn))
+        for (int64_t i = 0; i < nn; ++i) {
+          if (!finite3(&F[size_t(3 * i)]))
+            fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite force at step ", step_);
+          if (!finite3(&m.x[size_t(3 * i)]))
+            fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite position at step ", step_);
+        }
       double zlo = std::numeric_limits<double>::infinity(), zhi = -zlo;
-      for (int64_t i = 0; i < m.nodes(); ++i) {
-        if (!finite3(&F[size_t(3 * i)]))
-          fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite force at step ", step_);
-        if (!finite3(&m.x[size_t(3 * i)]))
-          fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite position at step ", step_);
+      for (int64_t i = 0; i < nn; ++i) {
         zlo = std::min(zlo, m.x[size_t(3 * i + 2)]);
         zhi = std::max(zhi, m.x[size_t(3 * i + 2)]);
       }

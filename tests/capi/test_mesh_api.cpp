@@ -192,6 +192,34 @@ TEST(MeshApi, UnsupportedNodeStopsTheStep) {
   EXPECT_EQ(step, steps - 1);
 }
 
+// A node force that overflows to infinity (a tether far too stiff for its
+// stretch) stops the step before anything moves, and the message names the first
+// bad node in node order (the step checks all nodes in one pass and searches only
+// when that pass fails).
+TEST(MeshApi, NonFiniteNodeForceStopsTheStep) {
+  Sim s(8, 8, 8);
+  const double p[15] = {3, 3, 3, 4, 3, 3, 5, 3, 3, 3, 5, 3, 4, 5, 3};
+  int32_t id = 0;
+  ASSERT_EQ(lbib_mesh_add(s, p, 5, nullptr, 0, &id), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, LBIB_MODEL_TETHER), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, 1e307), LBIB_OK);
+  double a[15];
+  std::copy(p, p + 15, a);
+  a[3 * 2 + 1] += 100.0;  // nodes 2 and 4: k·stretch = 1e309 = inf
+  a[3 * 4 + 0] -= 100.0;
+  ASSERT_EQ(lbib_mesh_set_anchors(s, id, a, 15), LBIB_OK);
+  EXPECT_REFUSED(lbib_sim_step(s, 1), LBIB_EUNSTABLE, "mesh " + std::to_string(id) + " node 2: non-finite force");
+  int64_t step = -1;
+  lbib_sim_get_step(s, &step);
+  EXPECT_EQ(step, 0);
+  double x[15];
+  ASSERT_EQ(lbib_mesh_copy_positions(s, id, x, 15), LBIB_OK);
+  for (int i = 0; i < 15; ++i) EXPECT_EQ(x[i], p[i]);
+  // A finite stretch of the same spring steps.
+  ASSERT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, 1e-3), LBIB_OK);
+  EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+}
+
 TEST(MeshApi, TetherForcesAndRoundTrips) {
   Sim s(8, 8, 8);
   int32_t id = 0;
