@@ -346,36 +346,54 @@ int main(int argc, char** argv) {
   // Cost growth of the IBM + membrane time.
   std::printf("\ncost growth of forces + spread + interp (phi2)\n");
   {
-    std::vector<double> n, t;
+    std::vector<double> n, t, tf, ts, ti;
+    // Each part's own exponent too: the membrane forces, spreading and the gather
+    // grow with the nodes, but interpolation also computes u on the row blocks the
+    // meshes cover, a cost of the volume they occupy (the same for finer meshes of
+    // the same cells).
+    // (first: the table's first column; size: the fit's abscissa)
+    auto row = [&](long long first, double size, const Parts& p) {
+      n.push_back(size);
+      t.push_back(p.ibm());
+      tf.push_back(p.forces);
+      ts.push_back(p.spread);
+      ti.push_back(p.interp);
+      std::printf("  %-10lld %8lld %10.3f %12.1f %8.3f %8.3f %8.3f\n", first, (long long)p.nodes, 1e3 * p.ibm(),
+                  1e9 * p.ibm() / double(p.nodes), 1e3 * p.forces, 1e3 * p.spread, 1e3 * p.interp);
+    };
+    auto fits = [&](const char* what) {
+      std::printf("  fitted exponent in the number of %s: %.2f (expected 1.0 +- 0.1); by part: forces %.2f, spread %.2f, "
+                  "interp %.2f\n",
+                  what, exponent(n, t), exponent(n, tf), exponent(n, ts), exponent(n, ti));
+      n.clear();
+      t.clear();
+      tf.clear();
+      ts.clear();
+      ti.clear();
+    };
     const int full_layers = std::max(1, int(p2.cells / std::max<int64_t>(1, int64_t(std::lround(
                                                                                    std::pow(double(base.N) /
                                                                                                 (2.0 * base.R),
                                                                                             2.0))))));
-    std::printf("  %-10s %8s %10s %12s\n", "cells", "nodes", "ms/step", "ns/node");
+    std::printf("  %-10s %8s %10s %12s %8s %8s %8s\n", "cells", "nodes", "ms/step", "ns/node", "forces", "spread",
+                "interp");
     for (int layers : {std::max(1, full_layers / 4), std::max(1, full_layers / 2), full_layers}) {
       Config c = base;
       c.layers = layers;
       const Parts p = measure(c, steps, reps);
-      n.push_back(double(p.cells));
-      t.push_back(p.ibm());
-      std::printf("  %-10lld %8lld %10.3f %12.1f\n", (long long)p.cells, (long long)p.nodes, 1e3 * p.ibm(),
-                  1e9 * p.ibm() / double(p.nodes));
+      row((long long)p.cells, double(p.cells), p);
     }
-    std::printf("  fitted exponent in the number of cells: %.2f (expected 1.0 +- 0.1)\n", exponent(n, t));
-    n.clear();
-    t.clear();
-    std::printf("  %-10s %8s %10s %12s   (same cells, finer meshes)\n", "vertices", "nodes", "ms/step", "ns/node");
+    fits("cells");
+    std::printf("  %-10s %8s %10s %12s %8s %8s %8s   (same cells, finer meshes)\n", "vertices", "nodes", "ms/step",
+                "ns/node", "forces", "spread", "interp");
     for (int sub : {2, 3, 4}) {
       Config c = base;
       c.subdivisions = sub;
       c.layers = std::max(1, full_layers / 2);
       const Parts p = measure(c, steps, reps);
-      n.push_back(double(p.nodes));
-      t.push_back(p.ibm());
-      std::printf("  %-10lld %8lld %10.3f %12.1f\n", (long long)(p.nodes / std::max<int64_t>(1, p.cells)),
-                  (long long)p.nodes, 1e3 * p.ibm(), 1e9 * p.ibm() / double(p.nodes));
+      row((long long)(p.nodes / std::max<int64_t>(1, p.cells)), double(p.nodes), p);
     }
-    std::printf("  fitted exponent in the number of nodes: %.2f (expected 1.0 +- 0.1)\n", exponent(n, t));
+    fits("nodes");
   }
 
   // The documented option of multi-rate membranes (model forces every N steps,
