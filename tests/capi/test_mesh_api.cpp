@@ -2,9 +2,9 @@
 // message, and a refused call changes nothing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <algorithm>
 #include <string>
 #include <utility>
 #include <vector>
@@ -218,6 +218,52 @@ TEST(MeshApi, NonFiniteNodeForceStopsTheStep) {
   // A finite stretch of the same spring steps.
   ASSERT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, 1e-3), LBIB_OK);
   EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+}
+
+// LBIB_REPORT_MAX_NODE_SPEED is the largest |v| of the last step over every node of
+// every mesh, whichever node it is: here the fastest node of 9 marker points is
+// pushed hardest, once at node 6 and once at node 8 (the last), with a second
+// mesh of 2 slow points beside it.
+TEST(MeshApi, MaxNodeSpeedIsTheFastestNodeOfAnyMesh) {
+  for (int fast : {6, 8}) {
+    Sim s(24, 24, 24);
+    double p[27], f[27];
+    for (int i = 0; i < 9; ++i) {
+      p[3 * i] = 2.5 + 2.3 * i;  // 2.3 apart along x: the φ2 supports overlap a little
+      p[3 * i + 1] = 12.0;
+      p[3 * i + 2] = 12.0;
+      f[3 * i] = 0.0;
+      f[3 * i + 1] = i == fast ? 1e-3 : 1e-5 * (i + 1);
+      f[3 * i + 2] = i == fast ? -5e-4 : 0.0;
+    }
+    int32_t a = 0, b = 0;
+    ASSERT_EQ(lbib_mesh_add(s, p, 9, nullptr, 0, &a), LBIB_OK);
+    ASSERT_EQ(lbib_mesh_set_forces(s, a, f, 27), LBIB_OK);
+    const double q[6] = {4.0, 4.0, 4.0, 6.0, 4.0, 4.0}, g[6] = {1e-6, 0, 0, 0, 1e-6, 0};
+    ASSERT_EQ(lbib_mesh_add(s, q, 2, nullptr, 0, &b), LBIB_OK);
+    ASSERT_EQ(lbib_mesh_set_forces(s, b, g, 6), LBIB_OK);
+    for (int step = 0; step < 3; ++step) {
+      ASSERT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+      double v[27], w[6], reported = -1.0;
+      ASSERT_EQ(lbib_mesh_copy_velocities(s, a, v, 27), LBIB_OK);
+      ASSERT_EQ(lbib_mesh_copy_velocities(s, b, w, 6), LBIB_OK);
+      ASSERT_EQ(lbib_sim_get_real(s, LBIB_REPORT_MAX_NODE_SPEED, &reported), LBIB_OK);
+      double top = 0.0;
+      int at = -1;
+      for (int i = 0; i < 9; ++i) {
+        const double sp = std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+        if (sp > top) {
+          top = sp;
+          at = i;
+        }
+      }
+      for (int i = 0; i < 2; ++i)
+        EXPECT_LT(std::sqrt(w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]), top);
+      EXPECT_EQ(at, fast);
+      EXPECT_GT(top, 0.0);
+      EXPECT_DOUBLE_EQ(reported, top) << "fastest node " << fast << ", step " << step;
+    }
+  }
 }
 
 TEST(MeshApi, TetherForcesAndRoundTrips) {
