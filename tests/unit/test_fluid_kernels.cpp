@@ -289,6 +289,58 @@ TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
 
 namespace {
 
+// Along a periodic x, the populations that cross the x seam sit in slots of the
+// other end of a neighbour row. A population written there from outside between
+// two steps (a checkpoint, a rollback, a host's new state) must be the one the
+// next step reads: the step must give the bits of a fresh fluid holding the same
+// state. (A kernel that kept copies of the seam's slots from its last step, as one
+// tried here did, must drop them on any such write.)
+TEST(FluidKernels, PopulationsWrittenFromOutsideCrossThePeriodicSeam) {
+  const Grid g{9, 4, 3};
+  Relaxation r;
+  r.tau = 0.7;
+  const double body[3] = {2e-5, -1e-5, 0};
+  const int64_t G = g.ghost_cells();
+  std::vector<double> u(static_cast<size_t>(3 * g.cells())), u2(u.size());
+  for (size_t i = 0; i < u.size(); ++i) {
+    u[i] = 0.02 * std::sin(0.9 * double(i));
+    u2[i] = 0.03 * std::cos(0.4 * double(i));
+  }
+  for (int how = 0; how < 2; ++how) {
+    Fluid<double> a(g);
+    const Fluid<double>& ca = a;  // (reads through the non-const populations() count as writes)
+    a.init_equilibrium(nullptr, u.data(), nullptr);
+    ASSERT_EQ(a.step(r, nullptr, body, 1), -1);  // (parity 0)
+    ASSERT_EQ(a.parity(), 1);
+    if (how == 0) {
+      // as a checkpoint load or a rollback does: the whole buffer, of which only
+      // populations crossing the seam differ. Population q (c_x = +1) of the end
+      // cell x = 0 of row (y, z) lies in slot (opp q, nx − 1) of row
+      // (y − c_y, z − c_z), across the seam.
+      std::vector<double> state(ca.populations());
+      for (int q = 1; q < d3q19::Q; ++q) {
+        if (d3q19::cx[q] != 1) continue;
+        const int64_t y = 2, z = 1;
+        state[size_t(d3q19::opposite(q) * G + g.gcell(g.nx - 1, y - d3q19::cy[q], z - d3q19::cz[q]))] += 1e-3 * q;
+      }
+      a.populations() = state;
+    } else {
+      a.init_equilibrium(nullptr, u2.data(), nullptr);  // a host sets a new state
+    }
+    Fluid<double> b(g);  // a fresh fluid holding the same state
+    const Fluid<double>& cb = b;
+    b.populations() = ca.populations();
+    b.set_parity(a.parity());
+    const std::vector<double> before(cb.populations());
+    for (int s = 0; s < 3; ++s) {
+      ASSERT_EQ(a.step(r, nullptr, body, 1), -1);
+      ASSERT_EQ(b.step(r, nullptr, body, 1), -1);
+    }
+    EXPECT_TRUE(ca.populations() == cb.populations()) << "case " << how;
+    EXPECT_FALSE(before == cb.populations());
+  }
+}
+
 // The raw populations and the parity are the whole lattice state: a copy of both
 // into a fresh fluid (what a checkpoint does) continues bit for bit, at either
 // parity; and there is one population set (memory per cell below two sets' worth).
