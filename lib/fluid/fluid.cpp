@@ -116,9 +116,9 @@ inline __attribute__((always_inline)) void moment_sums(const double* f, double& 
 //   `&&` would make the second compare conditional, and a floating-point compare
 //   may trap, so GCC would not if-convert the body).
 template <Collision C, bool HasField, bool Blocked, class Real, int... I>
-void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, int64_t gap, const double* __restrict frow,
-                    const Real* bF, const Coeffs<Real>& k, Real* __restrict rho_buf, int& bad, int& suspect,
-                    Each<I, Real*>... pp) {
+void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, int64_t gap,
+                    const double* __restrict frow, const Real* bF, const Coeffs<Real>& k,
+                    Real* __restrict rho_buf, int& bad, int& suspect, Each<I, Real*>... pp) {
   const Real bF0 = bF[0], bF1 = bF[1], bF2 = bF[2];
   // Flags as wide as Real: with a 32-bit flag GCC sizes the vector by the int (16
   // lanes) and runs the double body as two interleaved vectors, which no longer
@@ -156,6 +156,8 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
   if constexpr (Blocked) {
     int64_t xb = x0;
     for (; xb + V <= x1; xb += V) {
+      // (past the run's end, the same distance into the next run: its first 7
+      // lines; a next run shorter than that is overshot into solid again, harmless)
       const int64_t at = xb + ahead < x1 ? xb + ahead : xb + ahead + gap;
       ((__builtin_prefetch(pp + at, 1, 3)), ...);
 #pragma GCC ivdep

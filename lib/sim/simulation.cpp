@@ -16,8 +16,9 @@ namespace {
 bool finite3(const double* v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
 // Least and greatest z of n nodes (finite positions): four independent chains of
-// min and max instead of one (each link of a chain waits for the one before; min
-// and max are exact, so the order does not change the result).
+// min and max instead of one (each link of a chain waits for the one before). Min
+// and max are exact, so the order changes at most the sign of a zero extent
+// (+0 against −0), which the plane index (a floor) does not see.
 void z_extent(const double* __restrict x, int64_t n, double& zlo, double& zhi) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   double lo[4] = {inf, inf, inf, inf}, hi[4] = {-inf, -inf, -inf, -inf};

@@ -221,15 +221,15 @@ TEST(MeshApi, NonFiniteNodeForceStopsTheStep) {
 }
 
 // LBIB_REPORT_MAX_NODE_SPEED is the largest |v| of the last step over every node of
-// every mesh, whichever node it is: here the fastest node of 9 marker points is
-// pushed hardest, once at node 6 and once at node 8 (the last), with a second
-// mesh of 2 slow points beside it.
+// every mesh, whichever node it is: the fastest node of 9 marker points is pushed
+// hardest, in turn at each of the 9 indices (the step reduces the nodes in groups
+// of 4 and a tail), and then a node of a second mesh of 2 points beside it.
 TEST(MeshApi, MaxNodeSpeedIsTheFastestNodeOfAnyMesh) {
-  for (int fast : {6, 8}) {
+  for (int fast = 0; fast <= 9; ++fast) {  // 9: node 1 of the second mesh
     Sim s(24, 24, 24);
     double p[27], f[27];
     for (int i = 0; i < 9; ++i) {
-      p[3 * i] = 2.5 + 2.3 * i;  // 2.3 apart along x: the φ2 supports overlap a little
+      p[3 * i] = 2.5 + 2.3 * i;  // 2.3 apart along x: the φ2 supports do not overlap
       p[3 * i + 1] = 12.0;
       p[3 * i + 2] = 12.0;
       f[3 * i] = 0.0;
@@ -239,27 +239,28 @@ TEST(MeshApi, MaxNodeSpeedIsTheFastestNodeOfAnyMesh) {
     int32_t a = 0, b = 0;
     ASSERT_EQ(lbib_mesh_add(s, p, 9, nullptr, 0, &a), LBIB_OK);
     ASSERT_EQ(lbib_mesh_set_forces(s, a, f, 27), LBIB_OK);
-    const double q[6] = {4.0, 4.0, 4.0, 6.0, 4.0, 4.0}, g[6] = {1e-6, 0, 0, 0, 1e-6, 0};
+    const double q[6] = {4.0, 4.0, 4.0, 6.0, 4.0, 4.0};
+    const double g[6] = {1e-6, 0, 0, 0, fast == 9 ? 2e-3 : 1e-6, 0};
     ASSERT_EQ(lbib_mesh_add(s, q, 2, nullptr, 0, &b), LBIB_OK);
     ASSERT_EQ(lbib_mesh_set_forces(s, b, g, 6), LBIB_OK);
+    auto speed = [](const double* v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
     for (int step = 0; step < 3; ++step) {
       ASSERT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
       double v[27], w[6], reported = -1.0;
       ASSERT_EQ(lbib_mesh_copy_velocities(s, a, v, 27), LBIB_OK);
       ASSERT_EQ(lbib_mesh_copy_velocities(s, b, w, 6), LBIB_OK);
       ASSERT_EQ(lbib_sim_get_real(s, LBIB_REPORT_MAX_NODE_SPEED, &reported), LBIB_OK);
+      // the fastest node over both meshes, numbered mesh a: 0..8, mesh b: 9, 10
       double top = 0.0;
       int at = -1;
-      for (int i = 0; i < 9; ++i) {
-        const double sp = std::sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]);
+      for (int i = 0; i < 11; ++i) {
+        const double sp = speed(i < 9 ? v + 3 * i : w + 3 * (i - 9));
         if (sp > top) {
           top = sp;
           at = i;
         }
       }
-      for (int i = 0; i < 2; ++i)
-        EXPECT_LT(std::sqrt(w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]), top);
-      EXPECT_EQ(at, fast);
+      EXPECT_EQ(at, fast < 9 ? fast : 10) << "step " << step;
       EXPECT_GT(top, 0.0);
       EXPECT_DOUBLE_EQ(reported, top) << "fastest node " << fast << ", step " << step;
     }

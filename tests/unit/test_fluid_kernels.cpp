@@ -338,6 +338,14 @@ TEST(FluidKernels, PopulationsWrittenFromOutsideCrossThePeriodicSeam) {
     }
     EXPECT_TRUE(ca.populations() == cb.populations()) << "case " << how;
     EXPECT_FALSE(before == cb.populations());
+    if (how == 0) {
+      // The edited slots are read: the same steps without the edit differ.
+      Fluid<double> c(g);
+      c.init_equilibrium(nullptr, u.data(), nullptr);
+      for (int s = 0; s < 4; ++s) ASSERT_EQ(c.step(r, nullptr, body, 1), -1);
+      const Fluid<double>& cc = c;
+      EXPECT_FALSE(cc.populations() == cb.populations());
+    }
   }
 }
 

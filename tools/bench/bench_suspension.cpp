@@ -375,8 +375,8 @@ int main(int argc, char** argv) {
                                                                                    std::pow(double(base.N) /
                                                                                                 (2.0 * base.R),
                                                                                             2.0))))));
-    std::printf("  %-10s %8s %10s %12s %8s %8s %8s\n", "cells", "nodes", "ms/step", "ns/node", "forces", "spread",
-                "interp");
+    std::printf("  %-10s %8s %10s %12s %8s %8s %8s   (parts in ms)\n", "cells", "nodes", "ms/step",
+                "ns/node", "forces", "spread", "interp");
     for (int layers : {std::max(1, full_layers / 4), std::max(1, full_layers / 2), full_layers}) {
       Config c = base;
       c.layers = layers;
@@ -384,8 +384,8 @@ int main(int argc, char** argv) {
       row((long long)p.cells, double(p.cells), p);
     }
     fits("cells");
-    std::printf("  %-10s %8s %10s %12s %8s %8s %8s   (same cells, finer meshes)\n", "vertices", "nodes", "ms/step",
-                "ns/node", "forces", "spread", "interp");
+    std::printf("  %-10s %8s %10s %12s %8s %8s %8s   (parts in ms; same cells, finer meshes)\n",
+                "vertices", "nodes", "ms/step", "ns/node", "forces", "spread", "interp");
     for (int sub : {2, 3, 4}) {
       Config c = base;
       c.subdivisions = sub;
