@@ -175,8 +175,8 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
 
 template <Collision C, bool HasField, class Real, int... I>
 inline void run_cells_unpack(std::integer_sequence<int, I...> seq, Real* const* p, int64_t x0, int64_t x1,
-                             int64_t gap, const double* frow, const Real* bF, const Coeffs<Real>& k, Real* rho_buf, int& bad,
-                             int& suspect) {
+                             int64_t gap, const double* frow, const Real* bF, const Coeffs<Real>& k,
+                             Real* rho_buf, int& bad, int& suspect) {
   constexpr bool blocked = !(C == Collision::MRT && sizeof(Real) == 8);
   run_cells_impl<C, HasField, blocked, Real>(seq, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect, p[I]...);
 }
@@ -184,8 +184,8 @@ inline void run_cells_unpack(std::integer_sequence<int, I...> seq, Real* const* 
 template <Collision C, bool HasField, class Real>
 inline void run_cells(Real* const* p, int64_t x0, int64_t x1, int64_t gap, const double* frow, const Real* bF,
                       const Coeffs<Real>& k, Real* rho_buf, int& bad, int& suspect) {
-  run_cells_unpack<C, HasField, Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, gap, frow, bF, k, rho_buf, bad,
-                                      suspect);
+  run_cells_unpack<C, HasField, Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, gap, frow, bF, k, rho_buf,
+                                      bad, suspect);
 }
 
 }  // namespace

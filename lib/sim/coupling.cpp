@@ -383,23 +383,11 @@ double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& li
     // (The step's velocities went to vnext: a step that fails leaves v as it was.)
     std::swap(m.v, m.vnext);
     for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];
-    // The largest |v|² by four independent chains of max (exact in any order; a
-    // NaN is passed over by each chain, as by one): one chain waited ~4 cycles a
-    // node for the one before.
-    const int64_t n = m.nodes();
     const double* v = m.v.data();
-    double s[4] = {0.0, 0.0, 0.0, 0.0};
-    int64_t i = 0;
-    for (; i + 4 <= n; i += 4)
-      for (int l = 0; l < 4; ++l) {
-        const double* w = v + 3 * (i + l);
-        s[l] = std::max(s[l], w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-      }
-    for (; i < n; ++i) {
-      const double* w = v + 3 * i;
-      s[0] = std::max(s[0], w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-    }
-    speed2 = std::max(speed2, std::max(std::max(s[0], s[1]), std::max(s[2], s[3])));
+    speed2 = std::max(speed2, node_max(m.nodes(), 0.0, [v](int64_t i) {
+                        const double* w = v + 3 * i;
+                        return w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+                      }));
   }
   return speed2;
 }

@@ -15,28 +15,6 @@ namespace {
 
 bool finite3(const double* v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
-// Least and greatest z of n nodes (finite positions): four independent chains of
-// min and max instead of one (each link of a chain waits for the one before). Min
-// and max are exact, so the order changes at most the sign of a zero extent
-// (+0 against −0), which the plane index (a floor) does not see.
-void z_extent(const double* __restrict x, int64_t n, double& zlo, double& zhi) {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  double lo[4] = {inf, inf, inf, inf}, hi[4] = {-inf, -inf, -inf, -inf};
-  int64_t i = 0;
-  for (; i + 4 <= n; i += 4)
-    for (int l = 0; l < 4; ++l) {
-      const double z = x[3 * (i + l) + 2];
-      lo[l] = std::min(lo[l], z);
-      hi[l] = std::max(hi[l], z);
-    }
-  for (; i < n; ++i) {
-    lo[0] = std::min(lo[0], x[3 * i + 2]);
-    hi[0] = std::max(hi[0], x[3 * i + 2]);
-  }
-  zlo = std::min(std::min(lo[0], lo[1]), std::min(lo[2], lo[3]));
-  zhi = std::max(std::max(hi[0], hi[1]), std::max(hi[2], hi[3]));
-}
-
 // Are all n values finite? (The same answer as a std::isfinite per value.)
 bool all_finite(const double* __restrict v, int64_t n) {
   int64_t bad = 0;
@@ -413,7 +391,12 @@ void Simulation::step_once() {
           if (!finite3(&m.x[size_t(3 * i)]))
             fail(LBIB_EUNSTABLE, "mesh ", id, " node ", i, ": non-finite position at step ", step_);
         }
-      z_extent(m.x.data(), nn, m.zlo, m.zhi);
+      // The z extent (the least z as the negated largest −z: the sign of a zero extent
+      // may differ from a min, which the plane index, a floor, does not see).
+      const double* z = m.x.data() + 2;
+      constexpr double inf = std::numeric_limits<double>::infinity();
+      m.zhi = node_max(nn, -inf, [z](int64_t i) { return z[3 * i]; });
+      m.zlo = -node_max(nn, -inf, [z](int64_t i) { return -z[3 * i]; });
       if (walls) refuse_outside("left the fluid domain", id, m.x.data(), m.nodes(), LBIB_EUNSTABLE);
       // Inside the wall planes a node always has fluid support unless solids take it.
       const int64_t bad = dom.solid ? ibm::dispatch(stencil_, [&](auto tag) {

@@ -4,6 +4,7 @@
 // anything and throws lbib::Error; lib/capi translates.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <map>
@@ -63,6 +64,20 @@ struct GuardLimits {
 
 // A cache-friendly visiting order of nodes at positions x (3 per node).
 std::vector<int32_t> spatial_order(const std::vector<double>& x);
+
+// The largest of `init` and value(i) over the nodes i in [0, n), by four independent
+// chains of max (one chain waited ~4 cycles a node for the link before). Max is
+// exact, so the order changes at most the sign of a zero; a NaN value is passed
+// over, as by one chain.
+template <class Value>
+inline double node_max(int64_t n, double init, Value&& value) {
+  double s[4] = {init, init, init, init};
+  int64_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int l = 0; l < 4; ++l) s[l] = std::max(s[l], value(i + l));
+  for (; i < n; ++i) s[0] = std::max(s[0], value(i));
+  return std::max(std::max(s[0], s[1]), std::max(s[2], s[3]));
+}
 
 class Simulation {
  public:
