@@ -8,6 +8,10 @@
 #include <type_traits>
 #include <utility>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include "bit_runs.hpp"
 #include "fluid/collide.hpp"
 #include "fluid/d3q19.hpp"
@@ -99,6 +103,25 @@ inline __attribute__((always_inline)) void moment_sums(const double* f, double& 
   j2 = ((d3 + d6) - d7) + (d8 - d9);
 }
 
+#if defined(__AVX512F__)
+// The last r (0 < r < V) cells of a run as one vector line: dst[0, V) = src[0, r)
+// and then copies of src[0] (a copy of a real cell, so that the padding lanes
+// compute what lane 0 does and raise no flag of their own); store_tail writes
+// back lanes [0, r) only. Masked loads and stores touch nothing beyond r.
+inline void load_tail(float* dst, const float* src, int r) {
+  _mm512_store_ps(dst, _mm512_mask_loadu_ps(_mm512_set1_ps(src[0]), __mmask16((1u << r) - 1), src));
+}
+inline void load_tail(double* dst, const double* src, int r) {
+  _mm512_store_pd(dst, _mm512_mask_loadu_pd(_mm512_set1_pd(src[0]), __mmask8((1u << r) - 1), src));
+}
+inline void store_tail(float* dst, const float* src, int r) {
+  _mm512_mask_storeu_ps(dst, __mmask16((1u << r) - 1), _mm512_load_ps(src));
+}
+inline void store_tail(double* dst, const double* src, int r) {
+  _mm512_mask_storeu_pd(dst, __mmask8((1u << r) - 1), _mm512_load_pd(src));
+}
+#endif
+
 // Collision and streaming of the cells [x0, x1) of one row. pp_q + x is where
 // population q of cell x is read; its post-collision value q goes to pp_{opp q} + x
 // (the AA pattern's slot swap, see fluid.hpp): both parities run this loop, only
@@ -125,22 +148,27 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
   // fit the register file (spills, ~15 % slower).
   using Flag = std::conditional_t<sizeof(Real) == 8, int64_t, int32_t>;
   Flag bad_l = 0, sus_l = 0;
-  // The cell update, written once for the loops below.
+  // The cell update, written once for the loops below: population q of cell x at
+  // LBIB_SLOT(x) (over the pack I), its force from LBIB_FORCE, its density to
+  // LBIB_RHO (the run's pointers; the tail below points them at a local copy).
 #define LBIB_FLUID_CELL(x)                                           \
   {                                                                  \
-    Real f[Q] = {pp[x]...};                                          \
+    Real f[Q] = {LBIB_SLOT(x)...};                                   \
     Real F0 = bF0, F1 = bF1, F2 = bF2;                               \
     if constexpr (HasField) {                                        \
-      F0 = Real(frow[3 * (x)]);                                      \
-      F1 = Real(frow[3 * (x) + 1]);                                  \
-      F2 = Real(frow[3 * (x) + 2]);                                  \
+      F0 = Real(LBIB_FORCE[3 * (x)]);                                \
+      F1 = Real(LBIB_FORCE[3 * (x) + 1]);                            \
+      F2 = Real(LBIB_FORCE[3 * (x) + 2]);                            \
     }                                                                \
     const Real rho = kernel::collide<C>(f, F0, F1, F2, k);           \
     bad_l |= bad_density(rho);                                       \
-    rho_buf[x] = rho;                                                \
+    LBIB_RHO[x] = rho;                                               \
     sus_l |= cell_out_of_bounds(f);                                  \
-    ((pp[x] = f[opposite(I)]), ...);                                 \
+    ((LBIB_SLOT(x) = f[opposite(I)]), ...);                          \
   }
+#define LBIB_SLOT(x) pp[x]
+#define LBIB_FORCE frow
+#define LBIB_RHO rho_buf
   // Blocked: one cache line of each of the 19 streams per block, and before each
   // block a software prefetch (for writing: the lines are written back) of the line
   // 8 blocks ahead. The hardware prefetchers lose some of 19 concurrent streams as
@@ -163,12 +191,50 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
 #pragma GCC ivdep
       for (int64_t x = xb; x < xb + V; ++x) LBIB_FLUID_CELL(x)
     }
+#if defined(__AVX512F__)
+    // The remainder (fewer cells than a line) as one more vector line on a local
+    // copy: as a scalar loop each of its cells cost ~6 vector cells in float and
+    // ~3 in double (most rows through a solid end their runs so; the solid sphere
+    // of lbib_bench_fluid spent 12 % of its float step there). The same cell
+    // update as the loop below, to round-off: without a force field GCC compiles
+    // the scalar loop's force terms otherwise than the vector lines', and a cell
+    // may differ in its last bits (as the vector blocks above always could).
+    if (const int r = int(x1 - xb); r > 0) {
+      alignas(64) Real tail[Q][V];
+      alignas(64) Real rho_t[V];
+      alignas(64) double force_t[3 * V];
+      ((load_tail(tail[I], pp + xb, r)), ...);
+      if constexpr (HasField)
+        for (int l = 0; l < V; ++l)
+          for (int c = 0; c < 3; ++c) force_t[3 * l + c] = frow[3 * (xb + (l < r ? l : 0)) + c];
+#undef LBIB_SLOT
+#undef LBIB_FORCE
+#undef LBIB_RHO
+#define LBIB_SLOT(x) tail[I][x]
+#define LBIB_FORCE force_t
+#define LBIB_RHO rho_t
+#pragma GCC ivdep
+      for (int64_t x = 0; x < V; ++x) LBIB_FLUID_CELL(x)
+      ((store_tail(pp + xb, tail[I], r)), ...);
+      for (int l = 0; l < r; ++l) rho_buf[xb + l] = rho_t[l];
+      xb = x1;
+    }
+#undef LBIB_SLOT
+#undef LBIB_FORCE
+#undef LBIB_RHO
+#define LBIB_SLOT(x) pp[x]
+#define LBIB_FORCE frow
+#define LBIB_RHO rho_buf
+#endif
     for (int64_t x = xb; x < x1; ++x) LBIB_FLUID_CELL(x)
   } else {
 #pragma GCC ivdep
     for (int64_t x = x0; x < x1; ++x) LBIB_FLUID_CELL(x)
   }
 #undef LBIB_FLUID_CELL
+#undef LBIB_SLOT
+#undef LBIB_FORCE
+#undef LBIB_RHO
   bad |= int(bad_l != 0);
   suspect |= int(sus_l != 0);
 }
