@@ -175,8 +175,11 @@ inline int block_shift(int64_t nx) {
 // treat each node's 4 support rows as their per-node paths do, from the same
 // products (w_x·w_y)·w_z (wa: the row's first cell, wb: its second), in the same
 // node order: the same bits. A lane whose support needs more (an x row across the
-// periodic seam, an index outside the box, a row beyond a wall) is left to the
-// per-node path, as are the last n mod 8 nodes; solids keep the per-node path.
+// periodic seam, a node more than one period outside the box, a row beyond a
+// wall) is left to the per-node path, as are the last n mod 8 nodes; solids keep
+// the per-node path. (Wrapping the images within one period too, rather than
+// leaving them to the per-node path: spreading −5 %, interpolation −5 … −7 % in the
+// suspension below, whose cells cross the box's faces.)
 struct Phi2Group {
   alignas(64) int64_t off[4][8];  // 3·(first cell of support row r = ky + 2 kz)
   alignas(64) int64_t row[4][8];  // its row index y + ny·z
@@ -194,8 +197,9 @@ int64_t phi2_groups(const Domain& d, const double* x, int64_t n, const int32_t* 
   if (d.solid || n < 8 || n > INT32_MAX / 3) return 0;
   for (int a = 0; a < 3; ++a)
     if (d.n[a] < 2) return 0;
-  // Lane ok when 0 <= i0 < hi: hi = n - 1 along x (the row's 2 cells adjacent) and
-  // along a wall axis (both cells inside); n along a periodic y or z (i0 + 1 wraps).
+  // Lane ok when 0 <= i0 < hi (i0 wrapped along a periodic axis): hi = n - 1 along
+  // x (the row's 2 cells adjacent) and along a wall axis (both cells inside); n
+  // along a periodic y or z (i0 + 1 wraps).
   __m512i hi[3], len[3];
   for (int a = 0; a < 3; ++a) {
     len[a] = _mm512_set1_epi64(d.n[a]);
@@ -204,6 +208,7 @@ int64_t phi2_groups(const Domain& d, const double* x, int64_t n, const int32_t* 
   const __m512i zero = _mm512_setzero_si512(), one64 = _mm512_set1_epi64(1);
   const __m512i ny = _mm512_set1_epi64(d.n[1]), s3 = _mm512_set1_epi64(3), s3x = _mm512_set1_epi64(3 * d.n[0]);
   const __m512d unit = _mm512_set1_pd(1.0);
+  const bool periodic[3] = {d.periodic[0], d.periodic[1], d.periodic[2]};
   auto prepare = [&](int64_t k, Phi2Group& G) {
     const __m256i idx = order ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(order + k))
                               : _mm256_add_epi32(_mm256_set1_epi32(int32_t(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
@@ -219,10 +224,16 @@ int64_t phi2_groups(const Domain& d, const double* x, int64_t n, const int32_t* 
           _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xff, _mm256_add_epi32(i3, _mm256_set1_epi32(a)), x, 8);
       i0[a] = _mm512_cvttpd_epi64(
           _mm512_mask_roundscale_pd(_mm512_setzero_pd(), 0xff, p, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
-      ok &= _mm512_cmpge_epi64_mask(i0[a], zero) & _mm512_cmplt_epi64_mask(i0[a], hi[a]);
       const __m512d t = _mm512_sub_pd(p, _mm512_cvtepi64_pd(i0[a]));
       w0[a] = _mm512_sub_pd(unit, t);
       w1[a] = t;
+      if (periodic[a]) {
+        // An image within one period of the box (positions are never wrapped) by
+        // one addition, as separable_stencil's wrap; farther ones fail below.
+        i0[a] = _mm512_mask_add_epi64(i0[a], _mm512_cmplt_epi64_mask(i0[a], zero), i0[a], len[a]);
+        i0[a] = _mm512_mask_sub_epi64(i0[a], _mm512_cmpge_epi64_mask(i0[a], len[a]), i0[a], len[a]);
+      }
+      ok &= _mm512_cmpge_epi64_mask(i0[a], zero) & _mm512_cmplt_epi64_mask(i0[a], hi[a]);
     }
     _mm512_store_si512(G.ix, i0[0]);
     const __m512i x3 = _mm512_mullo_epi64(i0[0], s3);
