@@ -168,114 +168,6 @@ inline int block_shift(int64_t nx) {
   return s;
 }
 
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__FMA__)
-// φ2 supports of the nodes in groups of 8, one node per lane: the floors, weights,
-// periodic wraps and row offsets of eight nodes take about as many vector
-// instructions as one node's take scalar ones. Spreading and interpolation then
-// treat each node's 4 support rows as their per-node paths do, from the same
-// products (w_x·w_y)·w_z (wa: the row's first cell, wb: its second), in the same
-// node order: the same bits. A lane whose support needs more (an x row across the
-// periodic seam, a node more than one period outside the box, a row beyond a
-// wall) is left to the per-node path, as are the last n mod 8 nodes; solids keep
-// the per-node path. (Wrapping the images within one period too, rather than
-// leaving them to the per-node path: spreading −5 %, interpolation −5 … −7 % in the
-// suspension below, whose cells cross the box's faces.)
-struct Phi2Group {
-  alignas(64) int64_t off[4][8];  // 3·(first cell of support row r = ky + 2 kz)
-  alignas(64) int64_t row[4][8];  // its row index y + ny·z
-  alignas(64) int64_t z[2][8];    // the two support planes
-  alignas(64) int64_t ix[8];      // the first support cell along x
-  alignas(64) double wa[4][8], wb[4][8];
-  __mmask8 ok = 0;  // lanes with such a support
-};
-
-// Calls one(k) (per-node path) or lane(k, G, l) (lane l of group G) for every node
-// k in [0, n - n mod 8) in order, and returns that count (0 where the groups do
-// not apply: solids, an axis of fewer than 2 cells).
-template <class One, class Lane>
-int64_t phi2_groups(const Domain& d, const double* x, int64_t n, const int32_t* order, One&& one, Lane&& lane) {
-  if (d.solid || n < 8 || n > INT32_MAX / 3) return 0;
-  for (int a = 0; a < 3; ++a)
-    if (d.n[a] < 2) return 0;
-  // Lane ok when 0 <= i0 < hi (i0 wrapped along a periodic axis): hi = n - 1 along
-  // x (the row's 2 cells adjacent) and along a wall axis (both cells inside); n
-  // along a periodic y or z (i0 + 1 wraps).
-  __m512i hi[3], len[3];
-  for (int a = 0; a < 3; ++a) {
-    len[a] = _mm512_set1_epi64(d.n[a]);
-    hi[a] = _mm512_set1_epi64(a == 0 || !d.periodic[a] ? d.n[a] - 1 : d.n[a]);
-  }
-  const __m512i zero = _mm512_setzero_si512(), one64 = _mm512_set1_epi64(1);
-  const __m512i ny = _mm512_set1_epi64(d.n[1]), s3 = _mm512_set1_epi64(3), s3x = _mm512_set1_epi64(3 * d.n[0]);
-  const __m512d unit = _mm512_set1_pd(1.0);
-  const bool periodic[3] = {d.periodic[0], d.periodic[1], d.periodic[2]};
-  auto prepare = [&](int64_t k, Phi2Group& G) {
-    const __m256i idx = order ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(order + k))
-                              : _mm256_add_epi32(_mm256_set1_epi32(int32_t(k)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-    const __m256i i3 = _mm256_mullo_epi32(idx, _mm256_set1_epi32(3));
-    __mmask8 ok = 0xff;
-    __m512i i0[3];
-    __m512d w0[3], w1[3];
-    for (int a = 0; a < 3; ++a) {
-      // (The masked forms with a zero source: GCC 12 warns of the unmasked ones'
-      // undefined source, -Wmaybe-uninitialized.) Kernel<Phi2>::first and
-      // ::weights: i0 = floor(p) as an integer, t = p − i0, weights 1 − t and t.
-      const __m512d p =
-          _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xff, _mm256_add_epi32(i3, _mm256_set1_epi32(a)), x, 8);
-      i0[a] = _mm512_cvttpd_epi64(
-          _mm512_mask_roundscale_pd(_mm512_setzero_pd(), 0xff, p, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
-      const __m512d t = _mm512_sub_pd(p, _mm512_cvtepi64_pd(i0[a]));
-      w0[a] = _mm512_sub_pd(unit, t);
-      w1[a] = t;
-      if (periodic[a]) {
-        // An image within one period of the box (positions are never wrapped) by
-        // one addition, as separable_stencil's wrap; farther ones fail below.
-        i0[a] = _mm512_mask_add_epi64(i0[a], _mm512_cmplt_epi64_mask(i0[a], zero), i0[a], len[a]);
-        i0[a] = _mm512_mask_sub_epi64(i0[a], _mm512_cmpge_epi64_mask(i0[a], len[a]), i0[a], len[a]);
-      }
-      ok &= _mm512_cmpge_epi64_mask(i0[a], zero) & _mm512_cmplt_epi64_mask(i0[a], hi[a]);
-    }
-    _mm512_store_si512(G.ix, i0[0]);
-    const __m512i x3 = _mm512_mullo_epi64(i0[0], s3);
-    for (int kz = 0; kz < 2; ++kz) {
-      __m512i z = kz ? _mm512_add_epi64(i0[2], one64) : i0[2];
-      z = _mm512_mask_sub_epi64(z, _mm512_cmpeq_epi64_mask(z, len[2]), z, len[2]);
-      _mm512_store_si512(G.z[kz], z);
-      const __m512d wz = kz ? w1[2] : w0[2];
-      for (int ky = 0; ky < 2; ++ky) {
-        __m512i y = ky ? _mm512_add_epi64(i0[1], one64) : i0[1];
-        y = _mm512_mask_sub_epi64(y, _mm512_cmpeq_epi64_mask(y, len[1]), y, len[1]);
-        const __m512d wy = ky ? w1[1] : w0[1];
-        const int r = 2 * kz + ky;
-        const __m512i row = _mm512_add_epi64(y, _mm512_mullo_epi64(z, ny));
-        _mm512_store_si512(G.row[r], row);
-        _mm512_store_si512(G.off[r], _mm512_add_epi64(x3, _mm512_mullo_epi64(row, s3x)));
-        _mm512_store_pd(G.wa[r], _mm512_mul_pd(_mm512_mul_pd(w0[0], wy), wz));
-        _mm512_store_pd(G.wb[r], _mm512_mul_pd(_mm512_mul_pd(w1[0], wy), wz));
-      }
-    }
-    G.ok = ok;
-  };
-  // Two groups in flight: group g + 1's supports are stored while group g's are
-  // read (read right after the wide stores, the narrow loads waited for them, store
-  // forwarding does not serve them: slower than the per-node loop).
-  Phi2Group grp[2];
-  const int64_t groups = n / 8;
-  prepare(0, grp[0]);
-  for (int64_t g = 0; g < groups; ++g) {
-    if (g + 1 < groups) prepare(8 * (g + 1), grp[(g + 1) & 1]);
-    const Phi2Group& G = grp[g & 1];
-    for (int l = 0; l < 8; ++l) {
-      if ((G.ok >> l) & 1)
-        lane(8 * g + l, G, l);
-      else
-        one(8 * g + l);
-    }
-  }
-  return 8 * groups;
-}
-#endif
-
 // eq. 6.5 restricted to the cells of the z planes [z0, z1) (all planes if z1 <= z0:
 // callers pass (0, 0) for "all", never an empty range),
 // nodes taken in `order` (a permutation of 0..n-1, or nullptr for 0..n-1):
@@ -304,7 +196,7 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
     prefetch_nodes(x, n);
     prefetch_nodes(F, n);
   }
-  auto one = [&](int64_t k) {
+  for (int64_t k = 0; k < n; ++k) {
     const int64_t i = order ? order[k] : k;
     const double* p = x + 3 * i;
     const double* f = F + 3 * i;
@@ -322,7 +214,7 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
         if (pz && z >= nz) z -= nz;
         any = any || mine(z);
       }
-      if (!any) return;
+      if (!any) continue;
     }
     if (separable_stencil<S>(d, p, s)) {
       uint64_t xbits = 0;
@@ -375,7 +267,7 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
             }
           }
         }
-        return;
+        continue;
       }
 #endif
       for (int kz = 0; kz < W; ++kz) {
@@ -393,34 +285,7 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
           mk.touch(st.cell[k] / nx, mk.bit(st.cell[k] % nx));
         }
     }
-  };
-  int64_t k0 = 0;
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__FMA__)
-  // φ2: supports in groups of 8 (phi2_groups), each node's rows as in `one`, in
-  // node order. Measured in the suspension of lbib_bench_suspension (φ2, 2
-  // threads), switching the two forms every two steps in one process: spreading
-  // −25 %.
-  if constexpr (S == Stencil::Phi2)
-    k0 = phi2_groups(d, x, n, order, one, [&](int64_t k, const Phi2Group& G, int l) {
-      const int64_t i = order ? order[k] : k;
-      const double* f = F + 3 * i;
-      const uint64_t xbits = mk.bit(G.ix[l]) | mk.bit(G.ix[l] + 1);
-      const __m256d f4 = _mm256_set_pd(f[0], f[2], f[1], f[0]);
-      const __m128d f2 = _mm_set_pd(f[2], f[1]);
-      for (int kz = 0; kz < 2; ++kz) {
-        if (!mine(G.z[kz][l])) continue;
-        for (int ky = 0; ky < 2; ++ky) {
-          const int r = 2 * kz + ky;
-          mk.touch(G.row[r][l], xbits);
-          const __m256d w4 = _mm256_blend_pd(_mm256_set1_pd(G.wa[r][l]), _mm256_set1_pd(G.wb[r][l]), 0x8);
-          double* dst = field + G.off[r][l];
-          _mm256_storeu_pd(dst, _mm256_fmadd_pd(w4, f4, _mm256_loadu_pd(dst)));
-          _mm_storeu_pd(dst + 4, _mm_fmadd_pd(_mm_set1_pd(G.wb[r][l]), f2, _mm_loadu_pd(dst + 4)));
-        }
-      }
-    });
-#endif
-  for (int64_t k = k0; k < n; ++k) one(k);
+  }
 }
 
 // Why spreading and interpolation loop over nodes one at a time (not vectorised
@@ -431,10 +296,7 @@ void spread_planes(const Domain& dom, const double* x, const double* F, int64_t 
 // warm and 1.7× slower from memory than this loop, and the same batch written for
 // the auto-vectoriser was not vectorised by GCC 12 ("no vectype" for the batch
 // arrays, "control flow" for the periodic wrap) and ran 3–5× slower
-// (docs/performance.md). (φ2 interpolation does vectorise across nodes what needs
-// no gather of the field: the supports' floors, weights and row offsets, eight
-// nodes at a time, phi2_groups; the rows are then read node by node.)
-// Within a node the support is fully unrolled (W is a
+// (docs/performance.md). Within a node the support is fully unrolled (W is a
 // template constant), the weights are computed once per axis, and with AVX-512
 // each support row (W cells, 3W consecutive values) is one or two unmasked vector
 // operations: φ2/φ3/φ4 spreading 15/26/42 % faster on the test machine. (A masked
@@ -454,7 +316,7 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
   Separable<S> s;
   NodeStencil st;
   if (order) prefetch_nodes(x, n);
-  auto one = [&](int64_t k) {
+  for (int64_t k = 0; k < n; ++k) {
     const int64_t i = order ? order[k] : k;
     const double* p = x + 3 * i;
     double acc[3] = {0.0, 0.0, 0.0};
@@ -519,7 +381,7 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
         U[3 * i] = acc[0];
         U[3 * i + 1] = acc[1];
         U[3 * i + 2] = acc[2];
-        return;
+        continue;
       }
 #endif
       for (int kz = 0; kz < W; ++kz)
@@ -544,32 +406,7 @@ void interpolate_field(const Domain& dom, const double* x, int64_t n, const int3
     U[3 * i] = acc[0];
     U[3 * i + 1] = acc[1];
     U[3 * i + 2] = acc[2];
-  };
-  int64_t k0 = 0;
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__FMA__)
-  // φ2: supports in groups of 8 (phi2_groups), each node's rows as in `one`.
-  // Measured in the suspension of lbib_bench_suspension (φ2, 2 threads), switching
-  // the two forms every two steps in one process: interpolation −16 … −18 %.
-  if constexpr (S == Stencil::Phi2)
-    k0 = phi2_groups(d, x, n, order, one, [&](int64_t k, const Phi2Group& G, int l) {
-      __m256d a4 = _mm256_setzero_pd();
-      __m128d a2 = _mm_setzero_pd();
-      for (int r = 0; r < 4; ++r) {
-        const double* v = u + G.off[r][l];
-        const __m256d w4 = _mm256_blend_pd(_mm256_set1_pd(G.wa[r][l]), _mm256_set1_pd(G.wb[r][l]), 0x8);
-        a4 = _mm256_fmadd_pd(w4, _mm256_loadu_pd(v), a4);
-        a2 = _mm_fmadd_pd(_mm_set1_pd(G.wb[r][l]), _mm_loadu_pd(v + 4), a2);
-      }
-      alignas(32) double q[6];
-      _mm256_store_pd(q, a4);
-      _mm_store_pd(q + 4, a2);
-      const int64_t i = order ? order[k] : k;
-      U[3 * i] = q[0] + q[3];
-      U[3 * i + 1] = q[1] + q[4];
-      U[3 * i + 2] = q[2] + q[5];
-    });
-#endif
-  for (int64_t k = k0; k < n; ++k) one(k);
+  }
 }
 
 // Index of the first node without fluid support, or -1.

@@ -848,33 +848,4 @@ TEST(Coupling, InterpolateFromFieldEqualsCallback) {
   }
 }
 
-// Interpolating many nodes in one call (φ2 reads them in groups of 8 with AVX-512,
-// lib/ibm/coupling.hpp) gives each node the bits of a call for that node alone
-// (the per-node path), in a shuffled visiting order, in every box: nodes far
-// outside a periodic box, on the seams and at the walls fall back lane by lane.
-TEST(Coupling, InterpolateManyNodesEqualsOneByOne) {
-  for (const Box& b : all_boxes()) {
-    SCOPED_TRACE(b.label);
-    const std::vector<double> u = random_field(b, 93);
-    for_each_stencil([&](auto tag) {
-      constexpr Stencil S = decltype(tag)::value;
-      SCOPED_TRACE(name(S));
-      const Nodes nd = supported_only<S>(b, random_nodes(b, 300, 61));
-      ASSERT_GE(nd.count(), 64);
-      std::vector<int32_t> order(static_cast<size_t>(nd.count()));
-      for (size_t i = 0; i < order.size(); ++i) order[i] = int32_t(i);
-      std::mt19937 gen(9);
-      std::shuffle(order.begin(), order.end(), gen);
-      std::vector<double> all(nd.x.size(), -999.0), one(nd.x.size(), -999.0);
-      lbib::ibm::interpolate_field<S>(b.d, nd.x.data(), nd.count(), order.data(), u.data(), all.data());
-      for (int64_t i = 0; i < nd.count(); ++i)
-        lbib::ibm::interpolate_field<S>(b.d, &nd.x[static_cast<size_t>(3 * i)], 1, nullptr, u.data(),
-                                        &one[static_cast<size_t>(3 * i)]);
-      int differ = 0;
-      for (size_t k = 0; k < all.size(); ++k) differ += !(all[k] == one[k]);
-      EXPECT_EQ(differ, 0);
-    });
-  }
-}
-
 }  // namespace
