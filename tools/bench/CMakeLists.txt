@@ -16,3 +16,7 @@ target_link_libraries(lbib_bench_suspension PRIVATE lbib lbib_core lbib_warnings
 if(LBIB_OPENMP)
   target_link_libraries(lbib_bench_suspension PRIVATE OpenMP::OpenMP_CXX)
 endif()
+# Two builds of the library against each other in one process (dlopen; C ABI only).
+add_executable(lbib_bench_ab bench_ab.cpp)
+target_link_libraries(lbib_bench_ab PRIVATE lbib_warnings lbib_options ${CMAKE_DL_LIBS})
+target_include_directories(lbib_bench_ab PRIVATE ${PROJECT_SOURCE_DIR}/include)

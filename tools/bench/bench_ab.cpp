@@ -1,0 +1,211 @@
+// Two builds of liblbib against each other in one process: a change's effect on
+// this project's shared VMs, where the same binary runs ~30 % faster or slower from
+// one start to the next (docs/performance.md), so that comparing separate runs, or
+// even 8 interleaved starts, cannot show a change of a few percent.
+//
+// Both libraries are loaded with dlopen (RTLD_LOCAL | RTLD_DEEPBIND: each keeps its
+// own symbols), each builds the same scene through the C ABI, and the two are
+// stepped in turn, two steps at a time in the order A B B A A B B A ..., so that
+// both see the same moments of the machine. The table gives the median of each
+// part per step (LBIB_REPORT_TIME_*) and the ratio B/A. The simulation created
+// second came out a few percent faster in some parts (up to ~6 % in the coupled
+// fluid part, not in every run), so the whole measurement runs twice, A created
+// first and then B created first, and the last column is the geometric mean of
+// the two ratios.
+//
+//   lbib_bench_ab LIB_A LIB_B [scene=susp] [threads=2] [pairs=40]
+//   scenes: box-d, box-f (periodic 128³, double or float populations), walls-d,
+//   walls-f (closed box), sphere-d, sphere-f (periodic box around a solid sphere of
+//   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³)
+//
+// A check of the tool itself: the same library file copied twice should give
+// ratios within ~1 %.
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "bench_capi.hpp"
+#include "lbib/lbib.h"
+
+namespace {
+
+struct Api {
+  decltype(&lbib_sim_create) create = nullptr;
+  decltype(&lbib_sim_destroy) destroy = nullptr;
+  decltype(&lbib_sim_set_int) set_int = nullptr;
+  decltype(&lbib_sim_set_vec3) set_vec3 = nullptr;
+  decltype(&lbib_sim_set_boundary) set_boundary = nullptr;
+  decltype(&lbib_sim_set_solid) set_solid = nullptr;
+  decltype(&lbib_sim_get_real) get_real = nullptr;
+  decltype(&lbib_sim_step) step = nullptr;
+  decltype(&lbib_mesh_add_rbc) add_rbc = nullptr;
+  decltype(&lbib_mesh_set_int) mesh_set_int = nullptr;
+  decltype(&lbib_mesh_set_real) mesh_set_real = nullptr;
+  decltype(&lbib_last_error) last_error = nullptr;
+};
+
+template <class F>
+void bind(void* h, const char* name, F& f) {
+  f = reinterpret_cast<F>(dlsym(h, name));
+  if (!f) {
+    std::fprintf(stderr, "lbib_bench_ab: %s not found: %s\n", name, dlerror());
+    std::exit(1);
+  }
+}
+
+Api load(const char* path) {
+  void* h = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
+  if (!h) {
+    std::fprintf(stderr, "lbib_bench_ab: cannot load %s: %s\n", path, dlerror());
+    std::exit(1);
+  }
+  Api a;
+  bind(h, "lbib_sim_create", a.create);
+  bind(h, "lbib_sim_destroy", a.destroy);
+  bind(h, "lbib_sim_set_int", a.set_int);
+  bind(h, "lbib_sim_set_vec3", a.set_vec3);
+  bind(h, "lbib_sim_set_boundary", a.set_boundary);
+  bind(h, "lbib_sim_set_solid", a.set_solid);
+  bind(h, "lbib_sim_get_real", a.get_real);
+  bind(h, "lbib_sim_step", a.step);
+  bind(h, "lbib_mesh_add_rbc", a.add_rbc);
+  bind(h, "lbib_mesh_set_int", a.mesh_set_int);
+  bind(h, "lbib_mesh_set_real", a.mesh_set_real);
+  bind(h, "lbib_last_error", a.last_error);
+  return a;
+}
+
+void ok(const Api& a, int32_t st, const char* what) {
+  if (st != LBIB_OK) {
+    std::fprintf(stderr, "lbib_bench_ab: %s failed: %s\n", what, a.last_error());
+    std::exit(1);
+  }
+}
+
+bool ends_with(const std::string& s, const char* t) {
+  const std::string u(t);
+  return s.size() >= u.size() && s.compare(s.size() - u.size(), u.size(), u) == 0;
+}
+
+lbib_sim* build(const Api& a, const std::string& scene, int threads) {
+  const bool susp = scene == "susp";
+  const int64_t N = susp ? 64 : 128;
+  lbib_sim* s = nullptr;
+  ok(a, a.create(&s, N, N, N), "create");
+  ok(a, a.set_int(s, LBIB_OPT_NUM_THREADS, threads), "threads");
+  if (ends_with(scene, "-f")) ok(a, a.set_int(s, LBIB_OPT_PRECISION, LBIB_PRECISION_FLOAT), "precision");
+  const double body[3] = {1e-6, 0.0, 0.0};
+  ok(a, a.set_vec3(s, LBIB_OPT_BODY_FORCE, body), "body force");
+  if (scene.rfind("sphere", 0) == 0) {
+    std::vector<uint8_t> mask(size_t(N * N * N), 0);
+    const double c = 0.5 * double(N - 1), r = 0.25 * double(N);
+    for (int64_t z = 0; z < N; ++z)
+      for (int64_t y = 0; y < N; ++y)
+        for (int64_t x = 0; x < N; ++x) {
+          const double dx = double(x) - c, dy = double(y) - c, dz = double(z) - c;
+          mask[size_t(x + N * (y + N * z))] = dx * dx + dy * dy + dz * dz < r * r ? 1 : 0;
+        }
+    ok(a, a.set_solid(s, mask.data(), int64_t(mask.size())), "solid");
+  } else if (scene.rfind("walls", 0) == 0) {
+    const double u0[3] = {0.0, 0.0, 0.0};
+    for (int f = 0; f < 6; ++f) ok(a, a.set_boundary(s, f, LBIB_BC_WALL, u0), "wall");
+  } else if (susp) {
+    // The scene of lbib_bench_suspension: 6 staggered layers of 4 x 4 RBCs.
+    ok(a, a.set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI2), "stencil");
+    const int side = 4, layers = 6;
+    const double dx = double(N) / side, dz = double(N) / layers;
+    const lbib::bench::Moduli& m = lbib::bench::kFull;
+    for (int l = 0; l < layers; ++l)
+      for (int j = 0; j < side; ++j)
+        for (int i = 0; i < side; ++i) {
+          const double shift = (l % 2) * 0.5 * dx;
+          const double c[3] = {dx * (i + 0.5) + shift + 0.13 * ((i + j) % 3),
+                               dx * (j + 0.5) + shift - 0.11 * ((i + l) % 2), dz * (l + 0.5) + 0.07 * ((j + l) % 3)};
+          int32_t id = 0;
+          ok(a, a.add_rbc(s, c, 8.0, 3, &id), "add rbc");
+          ok(a, a.mesh_set_int(s, id, LBIB_MESH_MODEL, m.model), "model");
+          ok(a, a.mesh_set_real(s, id, LBIB_MESH_KS, m.ks), "ks");
+          ok(a, a.mesh_set_real(s, id, LBIB_MESH_KALPHA, m.kalpha), "kalpha");
+          ok(a, a.mesh_set_real(s, id, LBIB_MESH_KB, m.kb), "kb");
+          ok(a, a.mesh_set_real(s, id, LBIB_MESH_KV, m.kv), "kv");
+          ok(a, a.mesh_set_real(s, id, LBIB_MESH_KA, m.ka), "ka");
+        }
+  } else if (scene.rfind("box", 0) != 0) {
+    std::fprintf(stderr, "lbib_bench_ab: unknown scene %s\n", scene.c_str());
+    std::exit(1);
+  }
+  ok(a, a.step(s, 4), "warm-up steps");
+  return s;
+}
+
+constexpr int kParts = 7;
+const char* const kNames[kParts] = {"step", "fluid", "forces", "spread", "interp", "wait", "IBM"};
+
+// Median ms per step of each part for the libraries api[0], api[1]; `first` is
+// created first.
+void measure(const Api* api, int first, const std::string& scene, int threads, int pairs, double med[2][kParts]) {
+  lbib_sim* s[2] = {nullptr, nullptr};
+  s[first] = build(api[first], scene, threads);
+  s[1 - first] = build(api[1 - first], scene, threads);
+  const int keys[5] = {LBIB_REPORT_TIME_FLUID, LBIB_REPORT_TIME_FORCES, LBIB_REPORT_TIME_SPREAD, LBIB_REPORT_TIME_INTERP,
+                       LBIB_REPORT_TIME_WAIT};
+  std::vector<double> t[2][kParts];
+  for (int p = 0; p < 2 * pairs; ++p) {
+    const int v = (p & 1) ^ ((p >> 1) & 1);  // A B B A A B B A ...
+    double before[5], after[5];
+    for (int k = 0; k < 5; ++k) api[v].get_real(s[v], keys[k], &before[k]);
+    const double t0 = lbib::bench::now();
+    ok(api[v], api[v].step(s[v], 2), "step");
+    const double wall = lbib::bench::now() - t0;
+    for (int k = 0; k < 5; ++k) api[v].get_real(s[v], keys[k], &after[k]);
+    double part[kParts];
+    part[0] = wall;
+    for (int k = 0; k < 5; ++k) part[k + 1] = after[k] - before[k];
+    part[6] = part[2] + part[3] + part[4];
+    for (int k = 0; k < kParts; ++k) t[v][k].push_back(part[k] / 2 * 1e3);
+  }
+  for (int v = 0; v < 2; ++v) {
+    for (int k = 0; k < kParts; ++k) {
+      std::vector<double>& x = t[v][k];
+      std::sort(x.begin(), x.end());
+      med[v][k] = x[x.size() / 2];
+    }
+    api[v].destroy(s[v]);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: lbib_bench_ab LIB_A LIB_B [scene=susp] [threads=2] [pairs=40]\n");
+    return 2;
+  }
+  const std::string scene = argc > 3 ? argv[3] : "susp";
+  const int threads = argc > 4 ? std::atoi(argv[4]) : 2, pairs = argc > 5 ? std::atoi(argv[5]) : 40;
+  if (threads < 1 || pairs < 1) {
+    std::fprintf(stderr, "lbib_bench_ab: threads and pairs must be >= 1\n");
+    return 2;
+  }
+  const Api api[2] = {load(argv[1]), load(argv[2])};
+  std::printf("lbib_bench_ab: A = %s\n               B = %s\nscene %s, %d threads, %d pairs of 2 steps each per run\n",
+              argv[1], argv[2], scene.c_str(), threads, pairs);
+  double med[2][2][kParts];  // [run: A first, B first][library][part]
+  measure(api, 0, scene, threads, pairs, med[0]);
+  measure(api, 1, scene, threads, pairs, med[1]);
+  std::printf("\nmedian ms per step        A first               B first        B/A (geometric mean)\n");
+  std::printf("part            A        B      B/A       A        B      B/A\n");
+  const int parts = scene == "susp" ? kParts : 2;
+  for (int k = 0; k < parts; ++k) {
+    const double r0 = med[0][1][k] / med[0][0][k], r1 = med[1][1][k] / med[1][0][k];
+    std::printf("%-8s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f    %6.3f\n", kNames[k], med[0][0][k], med[0][1][k], r0,
+                med[1][0][k], med[1][1][k], r1, std::sqrt(r0 * r1));
+  }
+  return 0;
+}
