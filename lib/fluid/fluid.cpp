@@ -179,7 +179,8 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
   // costs a vector loop set-up per block: both were slower still
   // (docs/performance.md). GCC 12 does not if-convert the double MRT body inside
   // the fixed-length block loop ("control flow in loop"), so that variant keeps the
-  // plain loop; the remainder of a run (< one line) is a scalar loop.
+  // plain loop; the remainder of a run (< one line) is one masked vector line with
+  // AVX-512 (below), a scalar loop otherwise.
   constexpr int64_t V = 64 / int64_t(sizeof(Real)), ahead = 8 * V;
   if constexpr (Blocked) {
     int64_t xb = x0;
@@ -196,7 +197,7 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
     // copy: as a scalar loop each of its cells cost ~6 vector cells in float and
     // ~3 in double (most rows through a solid end their runs so; the solid sphere
     // of lbib_bench_fluid spent 12 % of its float step there). The same cell
-    // update as the loop below, to round-off: without a force field GCC compiles
+    // update as the scalar loop below, to round-off: without a force field GCC compiles
     // the scalar loop's force terms otherwise than the vector lines', and a cell
     // may differ in its last bits (as the vector blocks above always could).
     if (const int r = int(x1 - xb); r > 0) {
@@ -226,6 +227,9 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
 #define LBIB_FORCE frow
 #define LBIB_RHO rho_buf
 #endif
+    // (Without AVX-512 the remainder; with it, no cell is left here. The loop stays
+    // compiled there too: in an #else, GCC shaped the kernel otherwise and the
+    // float sphere of lbib_bench_fluid ran 5 % slower, lbib_bench_ab.)
     for (int64_t x = xb; x < x1; ++x) LBIB_FLUID_CELL(x)
   } else {
 #pragma GCC ivdep

@@ -3,11 +3,13 @@
 // one start to the next (docs/performance.md), so that comparing separate runs, or
 // even 8 interleaved starts, cannot show a change of a few percent.
 //
-// Both libraries are loaded with dlopen (RTLD_LOCAL | RTLD_DEEPBIND: each keeps its
-// own symbols), each builds the same scene through the C ABI, and the two are
+// Both libraries are loaded with dlopen (RTLD_LOCAL: neither's symbols enter the
+// global scope, so each resolves its own; RTLD_DEEPBIND is not used, the ASan
+// runtime refuses it), each builds the same scene through the C ABI, and the two are
 // stepped in turn, two steps at a time in the order A B B A A B B A ..., so that
 // both see the same moments of the machine. The table gives the median of each
-// part per step (LBIB_REPORT_TIME_*) and the ratio B/A. The simulation created
+// part per step (the "step" row from this program's clock around lbib_sim_step,
+// the others from LBIB_REPORT_TIME_*) and the ratio B/A. The simulation created
 // second came out a few percent faster in some parts (up to ~6 % in the coupled
 // fluid part, not in every run), so the whole measurement runs twice, A created
 // first and then B created first, and the last column is the geometric mean of
@@ -18,8 +20,8 @@
 //   walls-f (closed box), sphere-d, sphere-f (periodic box around a solid sphere of
 //   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³)
 //
-// A check of the tool itself: the same library file copied twice should give
-// ratios within ~1 %.
+// A check of the tool itself: the same library file copied twice gave ratios
+// within ~1.5 % (0.985–1.010; the wait apart).
 #include <dlfcn.h>
 
 #include <algorithm>
@@ -60,7 +62,7 @@ void bind(void* h, const char* name, F& f) {
 }
 
 Api load(const char* path) {
-  void* h = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
+  void* h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
   if (!h) {
     std::fprintf(stderr, "lbib_bench_ab: cannot load %s: %s\n", path, dlerror());
     std::exit(1);
@@ -159,11 +161,11 @@ void measure(const Api* api, int first, const std::string& scene, int threads, i
   for (int p = 0; p < 2 * pairs; ++p) {
     const int v = (p & 1) ^ ((p >> 1) & 1);  // A B B A A B B A ...
     double before[5], after[5];
-    for (int k = 0; k < 5; ++k) api[v].get_real(s[v], keys[k], &before[k]);
+    for (int k = 0; k < 5; ++k) ok(api[v], api[v].get_real(s[v], keys[k], &before[k]), "time report");
     const double t0 = lbib::bench::now();
     ok(api[v], api[v].step(s[v], 2), "step");
     const double wall = lbib::bench::now() - t0;
-    for (int k = 0; k < 5; ++k) api[v].get_real(s[v], keys[k], &after[k]);
+    for (int k = 0; k < 5; ++k) ok(api[v], api[v].get_real(s[v], keys[k], &after[k]), "time report");
     double part[kParts];
     part[0] = wall;
     for (int k = 0; k < 5; ++k) part[k + 1] = after[k] - before[k];
@@ -174,7 +176,8 @@ void measure(const Api* api, int first, const std::string& scene, int threads, i
     for (int k = 0; k < kParts; ++k) {
       std::vector<double>& x = t[v][k];
       std::sort(x.begin(), x.end());
-      med[v][k] = x[x.size() / 2];
+      const size_t h = x.size() / 2;
+      med[v][k] = x.size() % 2 ? x[h] : 0.5 * (x[h - 1] + x[h]);
     }
     api[v].destroy(s[v]);
   }
@@ -203,7 +206,10 @@ int main(int argc, char** argv) {
   std::printf("part            A        B      B/A       A        B      B/A\n");
   const int parts = scene == "susp" ? kParts : 2;
   for (int k = 0; k < parts; ++k) {
-    const double r0 = med[0][1][k] / med[0][0][k], r1 = med[1][1][k] / med[1][0][k];
+    // (A part that took no time, as the wait on 1 thread, has no ratio: nan.)
+    const double nan = std::nan("");
+    const double r0 = med[0][0][k] > 0 ? med[0][1][k] / med[0][0][k] : nan;
+    const double r1 = med[1][0][k] > 0 ? med[1][1][k] / med[1][0][k] : nan;
     std::printf("%-8s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f    %6.3f\n", kNames[k], med[0][0][k], med[0][1][k], r0,
                 med[1][0][k], med[1][1][k], r1, std::sqrt(r0 * r1));
   }
