@@ -105,14 +105,7 @@ lbib_sim* build(const Api& a, const std::string& scene, int threads) {
   const double body[3] = {1e-6, 0.0, 0.0};
   ok(a, a.set_vec3(s, LBIB_OPT_BODY_FORCE, body), "body force");
   if (scene.rfind("sphere", 0) == 0) {
-    std::vector<uint8_t> mask(size_t(N * N * N), 0);
-    const double c = 0.5 * double(N - 1), r = 0.25 * double(N);
-    for (int64_t z = 0; z < N; ++z)
-      for (int64_t y = 0; y < N; ++y)
-        for (int64_t x = 0; x < N; ++x) {
-          const double dx = double(x) - c, dy = double(y) - c, dz = double(z) - c;
-          mask[size_t(x + N * (y + N * z))] = dx * dx + dy * dy + dz * dz < r * r ? 1 : 0;
-        }
+    const std::vector<uint8_t> mask = lbib::bench::sphere_mask(N);
     ok(a, a.set_solid(s, mask.data(), int64_t(mask.size())), "solid");
   } else if (scene.rfind("walls", 0) == 0) {
     const double u0[3] = {0.0, 0.0, 0.0};

@@ -4,8 +4,10 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <vector>
 
 #include "lbib/lbib.h"
 
@@ -38,6 +40,20 @@ inline void set_moduli(lbib_sim* s, int32_t id, const Moduli& m) {
   check(lbib_mesh_set_real(s, id, LBIB_MESH_KB, m.kb), "set kb");
   check(lbib_mesh_set_real(s, id, LBIB_MESH_KV, m.kv), "set kv");
   check(lbib_mesh_set_real(s, id, LBIB_MESH_KA, m.ka), "set ka");
+}
+
+// The solid sphere of the benchmarks' "solids" geometry: radius N/4 at the centre
+// of an N³ box (rows through it have two runs), 1 = solid, cell x + N (y + N z).
+inline std::vector<uint8_t> sphere_mask(int64_t N) {
+  std::vector<uint8_t> mask(size_t(N * N * N), 0);
+  const double c = 0.5 * double(N - 1), r = 0.25 * double(N);
+  for (int64_t z = 0; z < N; ++z)
+    for (int64_t y = 0; y < N; ++y)
+      for (int64_t x = 0; x < N; ++x) {
+        const double dx = double(x) - c, dy = double(y) - c, dz = double(z) - c;
+        mask[size_t(x + N * (y + N * z))] = dx * dx + dy * dy + dz * dz < r * r ? 1 : 0;
+      }
+  return mask;
 }
 
 }  // namespace lbib::bench

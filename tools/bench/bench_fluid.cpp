@@ -37,6 +37,7 @@
 #include "fluid/fluid.hpp"
 #include "fluid/memory.hpp"
 #include "fluid/reference.hpp"
+#include "bench_capi.hpp"
 #include "bench_common.hpp"
 
 namespace {
@@ -61,17 +62,7 @@ void setup(F& fl, Geometry geo, int64_t N) {
     for (auto& f : faces) f.kind = BcKind::Wall;
   if (geo == Geometry::MovingLid) faces[5] = FaceBc{BcKind::MovingWall, {0.05, 0.0, 0.0}};
   fl.set_faces(faces);
-  if (geo == Geometry::Sphere) {
-    std::vector<uint8_t> mask(size_t(N * N * N), 0);
-    const double c = 0.5 * double(N - 1), r = 0.25 * double(N);
-    for (int64_t z = 0; z < N; ++z)
-      for (int64_t y = 0; y < N; ++y)
-        for (int64_t x = 0; x < N; ++x) {
-          const double dx = double(x) - c, dy = double(y) - c, dz = double(z) - c;
-          mask[size_t(x + N * (y + N * z))] = dx * dx + dy * dy + dz * dz < r * r ? 1 : 0;
-        }
-    fl.set_solid(mask);
-  }
+  if (geo == Geometry::Sphere) fl.set_solid(sphere_mask(N));
 }
 
 // The kept reference kernel (lib/fluid/reference.cpp): one thread, best of `steps`.
