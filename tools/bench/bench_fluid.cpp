@@ -92,6 +92,10 @@ struct Row {
   std::string name;
   int threads;
   double mlups, bytes, bw, roof, mem, share, cpu_mlups, huge;
+  // Time per fluid cell over the periodic box's at the same thread count: the
+  // median over the rounds of each round's own ratio (0 for the periodic rows and
+  // the reference).
+  double vs_periodic;
 };
 
 void print(const Row& r) {
@@ -137,6 +141,7 @@ int main(int argc, char** argv) {
       for (int s = 0; s < 2; ++s) fl.back()->step(r, nullptr, g, maxt);  // first touch, the first scan
     }
     double best[4][2], bw[4][2], share[4][2], cpu_best[4][2];
+    std::vector<double> per_cell[4][2];  // each round's step time per fluid cell
     for (int i = 0; i < 4; ++i)
       for (int t = 0; t < 2; ++t) best[i][t] = cpu_best[i][t] = 1e30, bw[i][t] = 0.0, share[i][t] = 0.0;
     for (int k = 0; k < rounds; ++k)
@@ -146,6 +151,7 @@ int main(int argc, char** argv) {
           const double t0 = now(), c0 = cpu_now();
           if (fl[size_t(i)]->step(r, nullptr, g, t) >= 0) std::printf("step failed\n");
           const double dt = now() - t0, dc = cpu_now() - c0;
+          per_cell[i][t - 1].push_back(dt / double(fl[size_t(i)]->fluid_cells()));
           cpu_best[i][t - 1] = std::min(cpu_best[i][t - 1], dc / t);
           if (dt < best[i][t - 1]) {
             best[i][t - 1] = dt;
@@ -156,6 +162,18 @@ int main(int argc, char** argv) {
       for (int t = 1; t <= maxt; ++t) {
         const double mlups = double(fl[size_t(i)]->fluid_cells()) / best[i][t - 1] / 1e6;
         const auto& pop = fl[size_t(i)]->populations();
+        // (A round steps the periodic box and this geometry a few tenths of a second
+        // apart: their ratio within a round sees the same state of the machine, and
+        // the median over rounds passes over the rounds a burst of load hit.)
+        double vs = 0.0;
+        if (i > 0) {
+          std::vector<double> q;
+          for (size_t k = 0; k < per_cell[i][t - 1].size(); ++k)
+            q.push_back(per_cell[i][t - 1][k] / per_cell[0][t - 1][k]);
+          std::sort(q.begin(), q.end());
+          const size_t h = q.size() / 2;
+          vs = (q.size() % 2 ? q[h] : 0.5 * (q[h - 1] + q[h])) - 1.0;
+        }
         const std::string name = std::string(geometry_name(geos[i])) + (coll == Collision::TRT ? "-trt" : "-mrt") +
                                  (sizeof(Real) == 8 ? "-double" : "-float");
         Row row{name,
@@ -167,7 +185,8 @@ int main(int argc, char** argv) {
                 fl[size_t(i)]->bytes_per_cell(),
                 share[i][t - 1],
                 double(fl[size_t(i)]->fluid_cells()) / cpu_best[i][t - 1] / 1e6,
-                huge_page_share(pop.data(), pop.size() * sizeof(Real))};
+                huge_page_share(pop.data(), pop.size() * sizeof(Real)),
+                vs};
         print(row);
         rows.push_back(row);
       }
@@ -181,15 +200,16 @@ int main(int argc, char** argv) {
     double share = 0.0, cm = 0.0;
     const double m = run_reference<double>(N, 3, share, cm);
     print({"reference-periodic-trt-double", 1, m, 304.0, bw, m / (bw / 304.0 / 1e6),
-           double((N + 2) * (N + 2) * (N + 2)) * 2 * 19 * 8 / double(N * N * N), share, cm, -1.0});
-    rows.push_back({"reference", 1, m, 304, bw, 0, 0, share, cm, -1.0});
+           double((N + 2) * (N + 2) * (N + 2)) * 2 * 19 * 8 / double(N * N * N), share, cm, -1.0, 0.0});
+    rows.push_back({"reference", 1, m, 304, bw, 0, 0, share, cm, -1.0, 0.0});
   }
   auto find = [&](const std::string& name, int t) -> const Row* {
     for (const Row& r : rows)
       if (r.name == name && r.threads == t) return &r;
     return nullptr;
   };
-  std::printf("\nratios (wall clock; in brackets the same from CPU time, steadier on a shared machine)\n");
+  std::printf("\nratios (wall clock; in brackets the same from CPU time, steadier on a shared machine; for the\n"
+              "geometries also the median over the rounds of each round's own ratio, steadier still)\n");
   for (const char* c : {"periodic-trt-double", "periodic-trt-float", "periodic-mrt-double", "periodic-mrt-float"}) {
     const Row *a = find(c, 1), *b = find(c, 2);
     if (a && b) std::printf("speed-up 1 -> 2 threads, %-28s %.2fx\n", c, b->mlups / a->mlups);
@@ -208,9 +228,9 @@ int main(int argc, char** argv) {
         for (const char* geo : {"walls", "moving-wall", "solids"}) {
           const Row* r = find(std::string(geo) + coll + prec, t);
           if (base && r)
-            std::printf("time per fluid cell vs periodic, %-24s %d threads: %+6.1f%% (%+6.1f%%)\n",
+            std::printf("time per fluid cell vs periodic, %-24s %d threads: %+6.1f%% (%+6.1f%%)  median %+6.1f%%\n",
                         (std::string(geo) + coll + prec).c_str(), t, 100.0 * (base->mlups / r->mlups - 1.0),
-                        100.0 * (base->cpu_mlups / r->cpu_mlups - 1.0));
+                        100.0 * (base->cpu_mlups / r->cpu_mlups - 1.0), 100.0 * r->vs_periodic);
         }
       }
   if (const Row *ref = find("reference", 1), *opt = find("periodic-trt-double", 1); ref && opt)
