@@ -149,26 +149,25 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
   using Flag = std::conditional_t<sizeof(Real) == 8, int64_t, int32_t>;
   Flag bad_l = 0, sus_l = 0;
   // The cell update, written once for the loops below: population q of cell x at
-  // LBIB_SLOT(x) (over the pack I), its force from LBIB_FORCE, its density to
-  // LBIB_RHO (the run's pointers; the tail below points them at a local copy).
-#define LBIB_FLUID_CELL(x)                                           \
+  // SLOT(x) (over the pack I), its force from FORCE, its density to RHO. The run's
+  // cells use the run's pointers; the tail below, a local copy.
+#define LBIB_CELL_AT(x, SLOT, FORCE, RHO)                            \
   {                                                                  \
-    Real f[Q] = {LBIB_SLOT(x)...};                                   \
+    Real f[Q] = {SLOT(x)...};                                        \
     Real F0 = bF0, F1 = bF1, F2 = bF2;                               \
     if constexpr (HasField) {                                        \
-      F0 = Real(LBIB_FORCE[3 * (x)]);                                \
-      F1 = Real(LBIB_FORCE[3 * (x) + 1]);                            \
-      F2 = Real(LBIB_FORCE[3 * (x) + 2]);                            \
+      F0 = Real(FORCE[3 * (x)]);                                     \
+      F1 = Real(FORCE[3 * (x) + 1]);                                 \
+      F2 = Real(FORCE[3 * (x) + 2]);                                 \
     }                                                                \
     const Real rho = kernel::collide<C>(f, F0, F1, F2, k);           \
     bad_l |= bad_density(rho);                                       \
-    LBIB_RHO[x] = rho;                                               \
+    RHO[x] = rho;                                                    \
     sus_l |= cell_out_of_bounds(f);                                  \
-    ((LBIB_SLOT(x) = f[opposite(I)]), ...);                          \
+    ((SLOT(x) = f[opposite(I)]), ...);                               \
   }
-#define LBIB_SLOT(x) pp[x]
-#define LBIB_FORCE frow
-#define LBIB_RHO rho_buf
+#define LBIB_RUN_SLOT(x) pp[x]
+#define LBIB_FLUID_CELL(x) LBIB_CELL_AT(x, LBIB_RUN_SLOT, frow, rho_buf)
   // Blocked: one cache line of each of the 19 streams per block, and before each
   // block a software prefetch (for writing: the lines are written back) of the line
   // 8 blocks ahead. The hardware prefetchers lose some of 19 concurrent streams as
@@ -208,24 +207,14 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
       if constexpr (HasField)
         for (int l = 0; l < V; ++l)
           for (int c = 0; c < 3; ++c) force_t[3 * l + c] = frow[3 * (xb + (l < r ? l : 0)) + c];
-#undef LBIB_SLOT
-#undef LBIB_FORCE
-#undef LBIB_RHO
-#define LBIB_SLOT(x) tail[I][x]
-#define LBIB_FORCE force_t
-#define LBIB_RHO rho_t
+#define LBIB_TAIL_SLOT(x) tail[I][x]
 #pragma GCC ivdep
-      for (int64_t x = 0; x < V; ++x) LBIB_FLUID_CELL(x)
+      for (int64_t x = 0; x < V; ++x) LBIB_CELL_AT(x, LBIB_TAIL_SLOT, force_t, rho_t)
+#undef LBIB_TAIL_SLOT
       ((store_tail(pp + xb, tail[I], r)), ...);
       for (int l = 0; l < r; ++l) rho_buf[xb + l] = rho_t[l];
       xb = x1;
     }
-#undef LBIB_SLOT
-#undef LBIB_FORCE
-#undef LBIB_RHO
-#define LBIB_SLOT(x) pp[x]
-#define LBIB_FORCE frow
-#define LBIB_RHO rho_buf
 #endif
     // (Without AVX-512 the remainder; with it, no cell is left here. The loop stays
     // compiled there too: in an #else, GCC shaped the kernel otherwise and the
@@ -236,9 +225,8 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
     for (int64_t x = x0; x < x1; ++x) LBIB_FLUID_CELL(x)
   }
 #undef LBIB_FLUID_CELL
-#undef LBIB_SLOT
-#undef LBIB_FORCE
-#undef LBIB_RHO
+#undef LBIB_RUN_SLOT
+#undef LBIB_CELL_AT
   bad |= int(bad_l != 0);
   suspect |= int(sus_l != 0);
 }

@@ -24,7 +24,6 @@
 // within ~1.5 % (0.985–1.010; the wait apart).
 #include <dlfcn.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,19 +36,25 @@
 
 namespace {
 
+// The C ABI functions the tool calls, each once: (member, symbol).
+#define LBIB_AB_FUNCTIONS(X)             \
+  X(create, lbib_sim_create)             \
+  X(destroy, lbib_sim_destroy)           \
+  X(set_int, lbib_sim_set_int)           \
+  X(set_vec3, lbib_sim_set_vec3)         \
+  X(set_boundary, lbib_sim_set_boundary) \
+  X(set_solid, lbib_sim_set_solid)       \
+  X(get_real, lbib_sim_get_real)         \
+  X(step, lbib_sim_step)                 \
+  X(add_rbc, lbib_mesh_add_rbc)          \
+  X(mesh_set_int, lbib_mesh_set_int)     \
+  X(mesh_set_real, lbib_mesh_set_real)   \
+  X(last_error, lbib_last_error)
+
 struct Api {
-  decltype(&lbib_sim_create) create = nullptr;
-  decltype(&lbib_sim_destroy) destroy = nullptr;
-  decltype(&lbib_sim_set_int) set_int = nullptr;
-  decltype(&lbib_sim_set_vec3) set_vec3 = nullptr;
-  decltype(&lbib_sim_set_boundary) set_boundary = nullptr;
-  decltype(&lbib_sim_set_solid) set_solid = nullptr;
-  decltype(&lbib_sim_get_real) get_real = nullptr;
-  decltype(&lbib_sim_step) step = nullptr;
-  decltype(&lbib_mesh_add_rbc) add_rbc = nullptr;
-  decltype(&lbib_mesh_set_int) mesh_set_int = nullptr;
-  decltype(&lbib_mesh_set_real) mesh_set_real = nullptr;
-  decltype(&lbib_last_error) last_error = nullptr;
+#define LBIB_AB_MEMBER(member, symbol) decltype(&symbol) member = nullptr;
+  LBIB_AB_FUNCTIONS(LBIB_AB_MEMBER)
+#undef LBIB_AB_MEMBER
 };
 
 template <class F>
@@ -68,18 +73,9 @@ Api load(const char* path) {
     std::exit(1);
   }
   Api a;
-  bind(h, "lbib_sim_create", a.create);
-  bind(h, "lbib_sim_destroy", a.destroy);
-  bind(h, "lbib_sim_set_int", a.set_int);
-  bind(h, "lbib_sim_set_vec3", a.set_vec3);
-  bind(h, "lbib_sim_set_boundary", a.set_boundary);
-  bind(h, "lbib_sim_set_solid", a.set_solid);
-  bind(h, "lbib_sim_get_real", a.get_real);
-  bind(h, "lbib_sim_step", a.step);
-  bind(h, "lbib_mesh_add_rbc", a.add_rbc);
-  bind(h, "lbib_mesh_set_int", a.mesh_set_int);
-  bind(h, "lbib_mesh_set_real", a.mesh_set_real);
-  bind(h, "lbib_last_error", a.last_error);
+#define LBIB_AB_BIND(member, symbol) bind(h, #symbol, a.member);
+  LBIB_AB_FUNCTIONS(LBIB_AB_BIND)
+#undef LBIB_AB_BIND
   return a;
 }
 
@@ -166,12 +162,7 @@ void measure(const Api* api, int first, const std::string& scene, int threads, i
     for (int k = 0; k < kParts; ++k) t[v][k].push_back(part[k] / 2 * 1e3);
   }
   for (int v = 0; v < 2; ++v) {
-    for (int k = 0; k < kParts; ++k) {
-      std::vector<double>& x = t[v][k];
-      std::sort(x.begin(), x.end());
-      const size_t h = x.size() / 2;
-      med[v][k] = x.size() % 2 ? x[h] : 0.5 * (x[h - 1] + x[h]);
-    }
+    for (int k = 0; k < kParts; ++k) med[v][k] = lbib::bench::median(t[v][k]);
     api[v].destroy(s[v]);
   }
 }

@@ -3,6 +3,7 @@
 // moduli the benchmarks share.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -40,6 +41,14 @@ inline void set_moduli(lbib_sim* s, int32_t id, const Moduli& m) {
   check(lbib_mesh_set_real(s, id, LBIB_MESH_KB, m.kb), "set kb");
   check(lbib_mesh_set_real(s, id, LBIB_MESH_KV, m.kv), "set kv");
   check(lbib_mesh_set_real(s, id, LBIB_MESH_KA, m.ka), "set ka");
+}
+
+// The median of v (the mean of the two middle values for an even count); v is
+// taken by value and sorted.
+inline double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t h = v.size() / 2;
+  return v.empty() ? 0.0 : v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
 }
 
 // The solid sphere of the benchmarks' "solids" geometry: radius N/4 at the centre

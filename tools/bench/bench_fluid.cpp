@@ -170,9 +170,7 @@ int main(int argc, char** argv) {
           std::vector<double> q;
           for (size_t k = 0; k < per_cell[i][t - 1].size(); ++k)
             q.push_back(per_cell[i][t - 1][k] / per_cell[0][t - 1][k]);
-          std::sort(q.begin(), q.end());
-          const size_t h = q.size() / 2;
-          vs = (q.size() % 2 ? q[h] : 0.5 * (q[h - 1] + q[h])) - 1.0;
+          vs = median(q) - 1.0;
         }
         const std::string name = std::string(geometry_name(geos[i])) + (coll == Collision::TRT ? "-trt" : "-mrt") +
                                  (sizeof(Real) == 8 ? "-double" : "-float");
