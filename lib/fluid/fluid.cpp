@@ -255,6 +255,7 @@ Fluid<Real>::Fluid(const Grid& grid) : grid_(grid) {
   f_.reserve(G * Q);
   advise_huge_pages(f_.data(), G * Q * sizeof(Real));
   f_.assign(G * Q, Real(0));
+  xwall_.assign(size_t(10 * grid_.ny * grid_.nz), Real(0));
   placed_ = f_.data();
   suspect_ = false;  // rest everywhere
   rebuild_flags();
@@ -262,6 +263,7 @@ Fluid<Real>::Fluid(const Grid& grid) : grid_(grid) {
 
 template <class Real>
 void Fluid<Real>::set_faces(const std::array<FaceBc, 6>& faces) {
+  retire_xwall();  // (the links change)
   faces_ = faces;
   rebuild_flags();
 }
@@ -269,6 +271,7 @@ void Fluid<Real>::set_faces(const std::array<FaceBc, 6>& faces) {
 template <class Real>
 void Fluid<Real>::set_solid(const std::vector<uint8_t>& solid) {
   const auto& gr = grid_;
+  retire_xwall();  // (the links change)
   for (int64_t c = 0; c < gr.cells(); ++c) {
     const auto i = static_cast<size_t>(c);
     const bool was_solid = solid_[i] != 0;
@@ -277,7 +280,7 @@ void Fluid<Real>::set_solid(const std::vector<uint8_t>& solid) {
       // A cell that turns fluid starts at rest with density 1 (f~ = 0). Its slots at
       // this parity belong to it alone (the wall slots of its neighbours are others).
       const int64_t g = cell_to_ghost(c);
-      for (int q = 0; q < Q; ++q) f_[static_cast<size_t>(slot(g, q))] = Real(0);
+      for (int q = 0; q < Q; ++q) pop(g, q) = Real(0);
     }
   }
   suspect_ = true;
@@ -300,11 +303,61 @@ int64_t Fluid<Real>::neighbour(int64_t g, int q) const {
   return neighbour(g % gx - 1, (g / gx) % gy - 1, g / (gx * gy) - 1, q);
 }
 
+namespace {
+// Rank of q among the 5 links with the same c_x ≠ 0 (its place among a row end's xwall_ slots).
+constexpr std::array<int, Q> x_rank = [] {
+  std::array<int, Q> k{};
+  int n[2] = {0, 0};
+  for (int q = 0; q < Q; ++q)
+    if (cx[q] != 0) k[size_t(q)] = n[cx[q] > 0]++;
+  return k;
+}();
+}  // namespace
+
+template <class Real>
+int64_t Fluid<Real>::xwall_slot(int64_t r, int q) {
+  return 5 * (2 * r + (cx[q] > 0 ? 1 : 0)) + x_rank[size_t(q)];
+}
+
 template <class Real>
 int64_t Fluid<Real>::slot(int64_t g, int q) const {
   const int64_t G = grid_.ghost_cells();
   if (parity_ == 0) return q * G + g;
   return opposite(q) * G + neighbour(g, opposite(q));
+}
+
+template <class Real>
+int64_t Fluid<Real>::xwall_index(int64_t g, int q) const {
+  const int o = opposite(q);  // the link of g that would meet the x wall
+  if (!xwall_live_ || periodic_[0] || cx[o] == 0) return -1;
+  const int64_t gx = grid_.gx(), gy = grid_.gy();
+  if (g % gx - 1 != (cx[o] < 0 ? 0 : grid_.nx - 1)) return -1;
+  return xwall_slot((g / gx) % gy - 1 + grid_.ny * (g / (gx * gy) - 1), o);
+}
+
+template <class Real>
+void Fluid<Real>::sync_xwall(bool into_xwall) const {
+  const auto& gr = grid_;
+  const int64_t G = gr.ghost_cells();
+  for (int64_t r = 0; r < gr.ny * gr.nz; ++r)
+    for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
+      const Link& ln = xlinks_[size_t(j)];
+      // Its natural slot: where the parity-0 step reads it, or the wall-side slot.
+      const int64_t at = parity_ == 0
+                             ? opposite(ln.q) * G + gr.gcell(0, r % gr.ny, r / gr.ny) + ln.x0
+                             : ln.q * G + ln.nb0;
+      const auto k = size_t(xwall_slot(r, ln.q));
+      if (into_xwall)
+        xwall_[k] = f_[size_t(at)];
+      else
+        f_[size_t(at)] = xwall_[k];
+    }
+}
+
+template <class Real>
+void Fluid<Real>::retire_xwall() {
+  if (xwall_live_) sync_xwall(false);
+  xwall_live_ = false;
 }
 
 template <class Real>
@@ -347,10 +400,14 @@ void Fluid<Real>::rebuild_flags() {
       }
   // Per row: fluid runs and the links into walls or solids.
   const int64_t rows = gr.ny * gr.nz;
+  // A ghost cell of an x wall (x = −1 or nx; with x periodic, neighbours wrap).
+  auto x_ghost = [gx = gr.gx()](int64_t g) { return g % gx == 0 || g % gx == gx - 1; };
   run_begin_.assign(static_cast<size_t>(rows + 1), 0);
   link_begin_.assign(static_cast<size_t>(rows + 1), 0);
+  xlink_begin_.assign(static_cast<size_t>(rows + 1), 0);
   runs_.clear();
   links_.clear();
+  xlinks_.clear();
   for (int64_t r = 0; r < rows; ++r) {
     const int64_t y = r % gr.ny, z = r / gr.ny;
     auto fluid = [&](int64_t x) { return solid_[static_cast<size_t>(gr.cell(x, y, z))] == 0; };
@@ -366,25 +423,30 @@ void Fluid<Real>::rebuild_flags() {
       for (x = 0; x <= gr.nx; ++x) {
         const int64_t nb = x < gr.nx && fluid(x) ? neighbour(x, y, z, q) : -1;
         const int fl = nb >= 0 ? flag_[static_cast<size_t>(nb)] : 0;
-        const bool extends = open.x1 > open.x0 && open.x1 == x && fl == open.flag && nb == open.nb0 + (x - open.x0);
+        // (a link into an x wall stays single: its value has an xwall_ slot of its own)
+        const bool extends = open.x1 > open.x0 && open.x1 == x && fl == open.flag &&
+                             nb == open.nb0 + (x - open.x0) && !x_ghost(nb) && !x_ghost(open.nb0);
         if (extends) {
           ++open.x1;
           continue;
         }
-        if (open.x1 > open.x0) links_.push_back(open);
+        if (open.x1 > open.x0) (x_ghost(open.nb0) ? xlinks_ : links_).push_back(open);
         open = fl ? Link{int32_t(x), int32_t(x + 1), q, fl, nb} : Link{0, 0, q, 0, 0};
       }
     }
     run_begin_[static_cast<size_t>(r + 1)] = int64_t(runs_.size());
     link_begin_[static_cast<size_t>(r + 1)] = int64_t(links_.size());
+    xlink_begin_[static_cast<size_t>(r + 1)] = int64_t(xlinks_.size());
   }
 }
 
 template <class Real>
 double Fluid<Real>::bytes_per_cell() const {
-  const double bytes = double(f_.size() * sizeof(Real) + flag_.size() + solid_.size() +
-                              (run_begin_.size() + link_begin_.size()) * sizeof(int64_t) +
-                              runs_.size() * sizeof(Run) + links_.size() * sizeof(Link));
+  const double bytes =
+      double(f_.size() * sizeof(Real) + flag_.size() + solid_.size() +
+             (run_begin_.size() + link_begin_.size() + xlink_begin_.size()) * sizeof(int64_t) +
+             runs_.size() * sizeof(Run) + (links_.size() + xlinks_.size()) * sizeof(Link) +
+             xwall_.size() * sizeof(Real));
   return bytes / double(grid_.cells());
 }
 
@@ -410,7 +472,7 @@ void Fluid<Real>::init_equilibrium(const double* rho_in, const double* u_in, con
         for (int q = 0; q < Q; ++q) {
           const double cu = cx[q] * u[0] + cy[q] * u[1] + cz[q] * u[2];
           const double feq = w[q] * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq);
-          f_[static_cast<size_t>(slot(g, q))] = Real(feq - w[q]);
+          pop(g, q) = Real(feq - w[q]);
         }
       }
   suspect_ = true;
@@ -426,7 +488,7 @@ void Fluid<Real>::moments(int64_t cell, const double F[3], double& rho, double u
   const int64_t g = cell_to_ghost(cell);
   // Moments in double whatever the storage, so that output does not add round-off.
   double fv[Q];
-  for (int q = 0; q < Q; ++q) fv[q] = f_[static_cast<size_t>(slot(g, q))];
+  for (int q = 0; q < Q; ++q) fv[q] = pop(g, q);
   double m, j[3];
   moment_sums(fv, m, j[0], j[1], j[2]);
   rho = 1.0 + m;
@@ -548,15 +610,19 @@ void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const doub
                         : f_.data() + opposite(q) * G +
                               gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
                               cx[q];
-  const bool ends = parity == 1 && periodic_[0];
+  const bool ends = periodic_[0] ? parity == 1 : xwall_live_;
   const int64_t r = y + gr.ny * z;
-  // A periodic end cell at parity 1: the row pointers with the wrapped offset for
-  // the links that leave the row (no slot arithmetic per population).
+  // An end cell: at parity 1 with x periodic, the row pointers with the wrapped
+  // offset for the links that leave the row; with x walls, pointing at the tail for
+  // the populations from the wall (no slot arithmetic per population).
   auto end_cell = [&](int64_t x) {
     const Real* pe[Q];
     for (int q = 0; q < Q; ++q) {
       const int64_t from = x - cx[q];
-      pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
+      if (periodic_[0])
+        pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
+      else
+        pe[q] = from < 0 || from >= nx ? xwall_.data() + xwall_slot(r, opposite(q)) - x : p[q];
     }
     row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, x, x + 1, F, f0, rho, u);
   };
@@ -611,7 +677,7 @@ void Fluid<Real>::totals(double& mass, double momentum[3]) const {
         if (!is_fluid(gr.cell(x, y, z))) continue;
         const int64_t g = gr.gcell(x, y, z);
         for (int q = 0; q < Q; ++q) {
-          const double v = double(f_[static_cast<size_t>(slot(g, q))]) + w[q];
+          const double v = double(pop(g, q)) + w[q];
           mass += v;
           momentum[0] += cx[q] * v;
           momentum[1] += cy[q] * v;
@@ -630,7 +696,7 @@ bool Fluid<Real>::all_finite() const {
         if (!is_fluid(gr.cell(x, y, z))) continue;
         const int64_t g = gr.gcell(x, y, z);
         for (int q = 0; q < Q; ++q)
-          if (!std::isfinite(double(f_[static_cast<size_t>(slot(g, q))]))) ok = false;
+          if (!std::isfinite(double(pop(g, q)))) ok = false;
       }
   return ok;
 }
@@ -647,7 +713,7 @@ int64_t Fluid<Real>::first_bad_cell() const {
         if (!is_fluid(c)) continue;
         const int64_t g = gr.gcell(x, y, z);
         double rho = 1.0;
-        for (int q = 0; q < Q; ++q) rho += double(f_[static_cast<size_t>(slot(g, q))]);
+        for (int q = 0; q < Q; ++q) rho += double(pop(g, q));
         if (!(rho > 0.0) || !std::isfinite(rho)) return c;
       }
   return 0;  // the kernel saw one; report the origin if round-off hides it here
@@ -668,8 +734,8 @@ int64_t Fluid<Real>::scan_densities(int threads) const {
     for (int64_t k = run_begin_[size_t(r)]; k < run_begin_[size_t(r + 1)]; ++k)
       for (int64_t x = runs_[size_t(k)].x0; x < runs_[size_t(k)].x1; ++x) {
         const int64_t g = gr.gcell(x, y, z);
-        Real m = f_[static_cast<size_t>(slot(g, 0))];
-        for (int q = 1; q < Q; ++q) m += f_[static_cast<size_t>(slot(g, q))];
+        Real m = pop(g, 0);
+        for (int q = 1; q < Q; ++q) m += pop(g, q);
         if (bad_density(Real(1) + m)) first = std::min(first, gr.cell(x, y, z));
       }
   }
@@ -692,6 +758,10 @@ int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const do
     moved.assign(f_.begin(), f_.end());
     f_.swap(moved);
     placed_ = f_.data();
+  }
+  if (!xwall_live_) {
+    sync_xwall(true);  // (the natural slots hold them; populations() was written)
+    xwall_live_ = true;
   }
   // A state that the last step could not vouch for is checked before it is overwritten.
   if (suspect_) {
@@ -724,6 +794,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
   const int64_t nx = gr.nx, ny = gr.ny, nz = gr.nz, rows = ny * nz;
   const Coeffs<Real> k = kernel::coeffs<Real>(relax);
   Real* const A = f_.data();
+  Real* const T = xwall_.data();  // the x walls' values (xwall_live_: step() makes sure)
   const Real bF[3] = {Real(body[0]), Real(body[1]), Real(body[2])};
   // Wall velocities by flag value (0: fluid, 1: resting wall, 2 + face: moving wall).
   Real uw[8][3] = {};
@@ -778,6 +849,31 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
               A + opposite(q) * G + gr.gcell(xi, wrap(y - cy[q], ny, py), wrap(z - cz[q], nz, pz)), 1, 3);
         }
     };
+    // The x walls' values (fluid.hpp): into the slots row r reads, before it runs;
+    // after, the bounce-back from the slot its kernel wrote into xwall_ (as the link
+    // pass below does it). Apart from the row's code: inlined there, they made the
+    // rows of a periodic box 10 % slower.
+    auto xwall_in = [&](int64_t r) __attribute__((noinline)) {
+      const int64_t grow = gr.gcell(0, r % ny, r / ny);
+      for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
+        const Link& ln = xlinks_[size_t(j)];
+        A[par == 0 ? opposite(ln.q) * G + grow + ln.x0 : ln.q * G + ln.nb0] =
+            T[xwall_slot(r, ln.q)];
+      }
+    };
+    auto xwall_out = [&](int64_t r) __attribute__((noinline)) {
+      const int64_t grow = gr.gcell(0, r % ny, r / ny);
+      int sus = 0;
+      for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
+        const Link& ln = xlinks_[size_t(j)];
+        const int q = ln.q;
+        const Real from = par == 0 ? A[opposite(q) * G + grow + ln.x0] : A[q * G + ln.nb0];
+        const Real v = from - lk.k6[q] * rho_buf[size_t(ln.x0)] * lk.cuw[ln.flag][q];
+        T[xwall_slot(r, q)] = v;
+        sus |= out_of_bounds(v, lk.lo[q]);
+      }
+      suspect |= sus;
+    };
     auto row = [&](int64_t r) {
       const int64_t y = r % ny, z = r / ny;
       prefetch_row(r + 1);
@@ -813,6 +909,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         }
       };
       if (wrap_x) ghost_copy(true);
+      if (!px) xwall_in(r);
       for (int64_t j = run_begin_[size_t(r)], je = run_begin_[size_t(r + 1)]; j < je; ++j) {
         // (gap: from this run's end to the next run of the row, where the prefetch
         // ahead continues; after the last run it runs on into the next row)
@@ -851,6 +948,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         }
         suspect |= sus;
       }
+      if (!px) xwall_out(r);
       if (bad) {
         for (int64_t j = run_begin_[size_t(r)]; j < run_begin_[size_t(r + 1)]; ++j)
           for (int64_t x = runs_[size_t(j)].x0; x < runs_[size_t(j)].x1; ++x)

@@ -23,11 +23,24 @@
 // cross them, so a wall lies half a spacing beyond the last fluid node. A link
 // (x, q) whose neighbour x + c_q is a wall or solid keeps its bounce-back value in
 // the wall-side slot (q, x + c_q) between a parity-0 and a parity-1 step.
+//
+// Walls normal to x: the value of a link into one (the population from the wall of
+// an end cell of a row) has its natural slot in the ghost column of another row at
+// parity 1, often in the next plane, and at parity 0 in a line of its own row that a
+// parity-1 step reaches only with a later row. Each step stored these single values
+// into lines the sweep had not reached, and that cost 17 % of a closed box's float
+// step on one thread (measured by leaving those moves out). Between steps they are
+// kept in xwall_ instead, 5 per row end in row order: the population of end cell x
+// whose link q meets the wall at xwall_slot(row, q). A step copies them into the
+// slots its row reads just before the row runs, and back after. That holds while
+// xwall_live_; anything that reads or writes the raw populations gets the natural
+// layout (populations() puts the values back), and the next step takes them again.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "fluid/grid.hpp"
@@ -187,17 +200,26 @@ class Fluid {
   bool all_finite() const;
 
   // Shifted population f~_q of interior cell `cell`, wherever the parity keeps it.
-  Real population(int64_t cell, int q) const { return f_[static_cast<size_t>(slot(cell_to_ghost(cell), q))]; }
+  Real population(int64_t cell, int q) const { return pop(cell_to_ghost(cell), q); }
 
   // Raw populations (for checkpoints), size 19 * padded cells, laid out as the
-  // parity says: a checkpoint saves and restores both.
+  // parity says: a checkpoint saves and restores both. (The x walls' values are put
+  // back into their natural slots first; the const form does that too, which
+  // changes no population, so two threads must not call it at once.)
   std::vector<Real>& populations() {
+    retire_xwall();
     suspect_ = true;  // written from outside: scan before the next step
     return f_;
   }
-  const std::vector<Real>& populations() const { return f_; }
+  const std::vector<Real>& populations() const {
+    if (xwall_live_) sync_xwall(false);
+    return f_;
+  }
   int parity() const { return parity_; }
-  void set_parity(int parity) { parity_ = parity & 1; }
+  void set_parity(int parity) {
+    retire_xwall();
+    parity_ = parity & 1;
+  }
 
   // Bytes of lattice state per cell (populations of the padded block, flags, masks,
   // and per-row tables), for the benchmark's memory report.
@@ -226,6 +248,21 @@ class Fluid {
   int64_t neighbour(int64_t x, int64_t y, int64_t z, int q) const;
   // Slot of population q of padded interior cell g at the current parity.
   int64_t slot(int64_t g, int q) const;
+  // Index in xwall_ of the value of row r's end cell (x = 0 if c_q < 0, else
+  // nx − 1) whose link q meets the x wall.
+  static int64_t xwall_slot(int64_t r, int q);
+  // xwall_slot of population q of padded interior cell g, −1 unless it is kept there.
+  int64_t xwall_index(int64_t g, int q) const;
+  // Population q of padded interior cell g, wherever it is kept now.
+  const Real& pop(int64_t g, int q) const {
+    const int64_t t = xwall_index(g, q);
+    return t >= 0 ? xwall_[static_cast<size_t>(t)] : f_[static_cast<size_t>(slot(g, q))];
+  }
+  Real& pop(int64_t g, int q) { return const_cast<Real&>(std::as_const(*this).pop(g, q)); }
+  // Copies the x walls' values from their natural slots into xwall_ or back.
+  void sync_xwall(bool into_xwall) const;
+  // Puts them back and keeps the natural layout until the next step.
+  void retire_xwall();
 
   Grid grid_;
   std::array<FaceBc, 6> faces_{};
@@ -250,7 +287,14 @@ class Fluid {
   std::vector<int64_t> run_begin_, link_begin_;
   std::vector<Run> runs_;
   std::vector<Link> links_;
-  std::vector<Real> f_;
+  // The links into x walls (x1 = x0 + 1), apart, by row in the same way.
+  std::vector<int64_t> xlink_begin_;
+  std::vector<Link> xlinks_;
+  // (mutable: the const populations() puts the x walls' values back, which changes
+  // no population)
+  mutable std::vector<Real> f_;
+  mutable std::vector<Real> xwall_;
+  bool xwall_live_ = false;
   const Real* placed_ = nullptr;  // the buffer advised to use huge pages
   int parity_ = 0;
   bool suspect_ = true;  // the next step scans the densities first

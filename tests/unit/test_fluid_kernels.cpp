@@ -91,6 +91,14 @@ std::vector<Scene> scenes() {
     c.faces[5] = moving(0.03, 0.01, 0);
     s.push_back(c);
   }
+  // Walls normal to x, whose links keep their values apart between steps, with
+  // solids next to them, on the parallel path.
+  {
+    Scene c{{32, 24, 24}, {}, 0.05, true, "parallel-x-walls"};
+    c.faces[0] = wall();
+    c.faces[1] = moving(0, 0.02, -0.01);
+    s.push_back(c);
+  }
   return s;
 }
 
@@ -382,6 +390,61 @@ TEST(FluidKernels, PopulationsAndParityAreTheState) {
   const Fluid<double> big(Grid{64, 64, 64});
   EXPECT_LT(big.bytes_per_cell(), 1.15 * 19 * sizeof(double));
   EXPECT_LT(Fluid<float>(Grid{64, 64, 64}).bytes_per_cell(), 1.15 * 19 * sizeof(float) + 3);
+}
+
+// At walls normal to x the step keeps the values of the links into the wall apart
+// from the populations between steps (fluid.hpp). The raw populations must still be
+// the whole state in the natural layout: read (const) after any step they hold those
+// values where the parity says, and written, those are what the next step reads.
+TEST(FluidKernels, RawPopulationsHoldTheXWallValues) {
+  const Grid g{9, 4, 3};
+  std::array<FaceBc, 6> faces{};
+  faces[0] = {BcKind::MovingWall, {0, 0.03, 0.01}};
+  faces[1] = {BcKind::Wall, {0, 0, 0}};
+  Relaxation r;
+  r.tau = 0.7;
+  const double body[3] = {2e-5, -1e-5, 1e-5};
+  const int64_t G = g.ghost_cells();
+  std::vector<double> u(static_cast<size_t>(3 * g.cells()));
+  for (size_t i = 0; i < u.size(); ++i) u[i] = 0.02 * std::sin(0.9 * double(i));
+  for (int first : {1, 2}) {
+    Fluid<double> a(g), b(g), c(g);
+    const Fluid<double>&ca = a, &cb = b, &cc = c;
+    for (Fluid<double>* f : {&a, &b, &c}) f->set_faces(faces);
+    a.init_equilibrium(nullptr, u.data(), nullptr);
+    c.init_equilibrium(nullptr, u.data(), nullptr);
+    for (int k = 0; k < first; ++k) {
+      ASSERT_EQ(a.step(r, nullptr, body, 1), -1);
+      ASSERT_EQ(c.step(r, nullptr, body, 1), -1);
+    }
+    // Read: a copy of the raw state continues bit for bit in a fresh fluid.
+    b.populations() = std::vector<double>(ca.populations());
+    b.set_parity(a.parity());
+    // Written: the populations from the wall x = 0 of cell (0, 2, 1) (c_x = +1),
+    // edited in their natural slots: (q, x) at parity 0, the wall side at parity 1.
+    std::vector<double> state(ca.populations());
+    for (int q = 1; q < d3q19::Q; ++q) {
+      if (d3q19::cx[q] != 1) continue;
+      const int o = d3q19::opposite(q);
+      const int64_t at = a.parity() == 0 ? q * G + g.gcell(0, 2, 1)
+                                         : o * G + g.gcell(-1, 2 + d3q19::cy[o], 1 + d3q19::cz[o]);
+      state[size_t(at)] += 1e-3 * q;
+    }
+    a.populations() = state;
+    Fluid<double> d(g);  // the edited state, fresh
+    const Fluid<double>& cd = d;
+    d.set_faces(faces);
+    d.populations() = state;
+    d.set_parity(a.parity());
+    for (int k = 0; k < 3; ++k)
+      for (Fluid<double>* f : {&a, &b, &c, &d}) ASSERT_EQ(f->step(r, nullptr, body, 1), -1);
+    EXPECT_TRUE(cb.populations() == cc.populations())
+        << "after " << first << " steps: the copy continues";
+    EXPECT_TRUE(ca.populations() == cd.populations())
+        << "after " << first << " steps: the edit is the state";
+    EXPECT_FALSE(ca.populations() == cc.populations())
+        << "after " << first << " steps: the edit is read";
+  }
 }
 
 }  // namespace
