@@ -617,14 +617,25 @@ void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const doub
   // the populations from the wall (no slot arithmetic per population).
   auto end_cell = [&](int64_t x) {
     const Real* pe[Q];
+    if (periodic_[0]) {
+      for (int q = 0; q < Q; ++q) {
+        const int64_t from = x - cx[q];
+        pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
+      }
+      row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, x, x + 1, F, f0, rho, u);
+      return;
+    }
+    // With x walls: the cell's values, those from the wall out of xwall_, as cell 0
+    // of a one-cell row (the same arithmetic).
+    Real v[Q];
     for (int q = 0; q < Q; ++q) {
       const int64_t from = x - cx[q];
-      if (periodic_[0])
-        pe[q] = p[q] + (from < 0 ? nx : 0) - (from >= nx ? nx : 0);
-      else
-        pe[q] = from < 0 || from >= nx ? xwall_.data() + xwall_slot(r, opposite(q)) - x : p[q];
+      v[q] = from < 0 || from >= nx ? xwall_[size_t(xwall_slot(r, opposite(q)))] : p[q][x];
+      pe[q] = v + q;
     }
-    row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, x, x + 1, F, f0, rho, u);
+    row_moments_unpack<Real>(std::make_integer_sequence<int, Q>{}, pe, 0, 1,
+                             F ? F + 3 * x : nullptr, f0, rho ? rho + x : nullptr,
+                             u ? u + 3 * x : nullptr);
   };
   for (int sp = 0; sp < nspans; ++sp) {
     const int64_t x_lo = spans[2 * sp], x_hi = spans[2 * sp + 1];

@@ -205,7 +205,9 @@ class Fluid {
   // Raw populations (for checkpoints), size 19 * padded cells, laid out as the
   // parity says: a checkpoint saves and restores both. (The x walls' values are put
   // back into their natural slots first; the const form does that too, which
-  // changes no population, so two threads must not call it at once.)
+  // changes no population, so two threads must not call it at once.) A reference
+  // from the non-const form is good for writing until the next step only: a step
+  // keeps the x walls' values apart again, so call it anew after one.
   std::vector<Real>& populations() {
     retire_xwall();
     suspect_ = true;  // written from outside: scan before the next step
@@ -284,6 +286,7 @@ class Fluid {
     int32_t q, flag;
     int64_t nb0;
   };
+  // (links into walls normal to x are not in links_ but in xlinks_, below)
   std::vector<int64_t> run_begin_, link_begin_;
   std::vector<Run> runs_;
   std::vector<Link> links_;

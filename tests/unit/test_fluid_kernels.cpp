@@ -407,43 +407,57 @@ TEST(FluidKernels, RawPopulationsHoldTheXWallValues) {
   const int64_t G = g.ghost_cells();
   std::vector<double> u(static_cast<size_t>(3 * g.cells()));
   for (size_t i = 0; i < u.size(); ++i) u[i] = 0.02 * std::sin(0.9 * double(i));
-  for (int first : {1, 2}) {
-    Fluid<double> a(g), b(g), c(g);
-    const Fluid<double>&ca = a, &cb = b, &cc = c;
-    for (Fluid<double>* f : {&a, &b, &c}) f->set_faces(faces);
-    a.init_equilibrium(nullptr, u.data(), nullptr);
-    c.init_equilibrium(nullptr, u.data(), nullptr);
-    for (int k = 0; k < first; ++k) {
-      ASSERT_EQ(a.step(r, nullptr, body, 1), -1);
-      ASSERT_EQ(c.step(r, nullptr, body, 1), -1);
+  using d3q19::cx, d3q19::cy, d3q19::cz, d3q19::opposite;
+  // The natural slots of the populations from the wall of end cell (x, y, z):
+  // (q, x) at parity 0, the wall side (opp q, x − c_q) at parity 1.
+  auto wall_slots = [&](int parity, int64_t x, int64_t y, int64_t z) {
+    std::vector<size_t> at;
+    for (int q = 1; q < d3q19::Q; ++q) {
+      if (cx[q] != (x == 0 ? 1 : -1)) continue;
+      const int o = opposite(q);
+      at.push_back(size_t(parity == 0 ? q * G + g.gcell(x, y, z)
+                                      : o * G + g.gcell(x + cx[o], y + cy[o], z + cz[o])));
     }
+    return at;
+  };
+  for (int first : {1, 2}) {
+    // a: edited as a whole, e: edited in place, h: faces, solids and parity set
+    // again (to the same); c: none of that; b, d: fresh copies.
+    Fluid<double> a(g), b(g), c(g), d(g), e(g), h(g);
+    const Fluid<double>&ca = a, &cb = b, &cc = c, &cd = d, &ce = e, &ch = h;
+    for (Fluid<double>* f : {&a, &b, &c, &d, &e, &h}) f->set_faces(faces);
+    for (Fluid<double>* f : {&a, &c, &e, &h}) {
+      f->init_equilibrium(nullptr, u.data(), nullptr);
+      for (int k = 0; k < first; ++k) ASSERT_EQ(f->step(r, nullptr, body, 1), -1);
+    }
+    const int par = a.parity();
     // Read: a copy of the raw state continues bit for bit in a fresh fluid.
     b.populations() = std::vector<double>(ca.populations());
-    b.set_parity(a.parity());
-    // Written: the populations from the wall x = 0 of cell (0, 2, 1) (c_x = +1),
-    // edited in their natural slots: (q, x) at parity 0, the wall side at parity 1.
+    b.set_parity(par);
+    // Written: the populations from the wall of an end cell at each wall.
     std::vector<double> state(ca.populations());
-    for (int q = 1; q < d3q19::Q; ++q) {
-      if (d3q19::cx[q] != 1) continue;
-      const int o = d3q19::opposite(q);
-      const int64_t at = a.parity() == 0 ? q * G + g.gcell(0, 2, 1)
-                                         : o * G + g.gcell(-1, 2 + d3q19::cy[o], 1 + d3q19::cz[o]);
-      state[size_t(at)] += 1e-3 * q;
-    }
+    std::vector<size_t> edited = wall_slots(par, 0, 2, 1), other = wall_slots(par, g.nx - 1, 1, 2);
+    edited.insert(edited.end(), other.begin(), other.end());
+    for (size_t k = 0; k < edited.size(); ++k) state[edited[k]] += 1e-3 * double(k + 1);
     a.populations() = state;
-    Fluid<double> d(g);  // the edited state, fresh
-    const Fluid<double>& cd = d;
-    d.set_faces(faces);
-    d.populations() = state;
-    d.set_parity(a.parity());
+    d.populations() = state;  // the edited state, fresh
+    d.set_parity(par);
+    {
+      std::vector<double>& fe = e.populations();  // only those values, in place
+      for (size_t k = 0; k < edited.size(); ++k) fe[edited[k]] += 1e-3 * double(k + 1);
+    }
+    h.set_faces(faces);
+    h.set_solid(std::vector<uint8_t>(size_t(g.cells()), 0));
+    h.set_parity(par);
     for (int k = 0; k < 3; ++k)
-      for (Fluid<double>* f : {&a, &b, &c, &d}) ASSERT_EQ(f->step(r, nullptr, body, 1), -1);
-    EXPECT_TRUE(cb.populations() == cc.populations())
-        << "after " << first << " steps: the copy continues";
-    EXPECT_TRUE(ca.populations() == cd.populations())
-        << "after " << first << " steps: the edit is the state";
-    EXPECT_FALSE(ca.populations() == cc.populations())
-        << "after " << first << " steps: the edit is read";
+      for (Fluid<double>* f : {&a, &b, &c, &d, &e, &h}) ASSERT_EQ(f->step(r, nullptr, body, 1), -1);
+    const std::string after = "after " + std::to_string(first) + " steps: ";
+    EXPECT_TRUE(cb.populations() == cc.populations()) << after << "the copy continues";
+    EXPECT_TRUE(ca.populations() == cd.populations()) << after << "the edit is the state";
+    EXPECT_TRUE(ce.populations() == cd.populations()) << after << "the edit in place too";
+    EXPECT_TRUE(ch.populations() == cc.populations())
+        << after << "setting the same changes nothing";
+    EXPECT_FALSE(ca.populations() == cc.populations()) << after << "the edit is read";
   }
 }
 
