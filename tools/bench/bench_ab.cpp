@@ -15,13 +15,18 @@
 // first and then B created first, and the last column is the geometric mean of
 // the two ratios.
 //
-//   lbib_bench_ab LIB_A LIB_B [scene=susp] [threads=2] [pairs=40]
+//   lbib_bench_ab LIB_A LIB_B [scene=susp, or SCENE_A:SCENE_B] [threads=2] [pairs=40]
 //   scenes: box-d, box-f (periodic 128³, double or float populations), walls-d,
 //   walls-f (closed box), sphere-d, sphere-f (periodic box around a solid sphere of
 //   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³)
 //
 // A check of the tool itself: the same library file copied twice gave ratios
 // within ~1.5 % (0.985–1.010; the wait apart).
+//
+// SCENE_A:SCENE_B steps A's scene with LIB_A and B's with LIB_B (give the same
+// library twice to compare two scenes: `lbib_bench_ab L L box-f:walls-f 1` is the
+// walls' cost over the periodic box, interleaved, which separate rounds of
+// lbib_bench_fluid see through this VM's modes); it also prints B/A per fluid cell.
 #include <dlfcn.h>
 
 #include <chrono>
@@ -140,10 +145,11 @@ const char* const kNames[kParts] = {"step", "fluid", "forces", "spread", "interp
 
 // Median ms per step of each part for the libraries api[0], api[1]; `first` is
 // created first.
-void measure(const Api* api, int first, const std::string& scene, int threads, int pairs, double med[2][kParts]) {
+void measure(const Api* api, int first, const std::string* scene, int threads, int pairs,
+             double med[2][kParts]) {
   lbib_sim* s[2] = {nullptr, nullptr};
-  s[first] = build(api[first], scene, threads);
-  s[1 - first] = build(api[1 - first], scene, threads);
+  s[first] = build(api[first], scene[first], threads);
+  s[1 - first] = build(api[1 - first], scene[1 - first], threads);
   const int keys[5] = {LBIB_REPORT_TIME_FLUID, LBIB_REPORT_TIME_FORCES, LBIB_REPORT_TIME_SPREAD, LBIB_REPORT_TIME_INTERP,
                        LBIB_REPORT_TIME_WAIT};
   std::vector<double> t[2][kParts];
@@ -171,24 +177,35 @@ void measure(const Api* api, int first, const std::string& scene, int threads, i
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: lbib_bench_ab LIB_A LIB_B [scene=susp] [threads=2] [pairs=40]\n");
+    std::fprintf(stderr,
+                 "usage: lbib_bench_ab LIB_A LIB_B [scene=susp, or SCENE_A:SCENE_B] [threads=2] "
+                 "[pairs=40]\n");
     return 2;
   }
-  const std::string scene = argc > 3 ? argv[3] : "susp";
+  const std::string arg = argc > 3 ? argv[3] : "susp";
+  const size_t colon = arg.find(':');
+  const std::string scene[2] = {arg.substr(0, colon),
+                                colon == std::string::npos ? arg : arg.substr(colon + 1)};
+  if ((scene[0] == "susp") != (scene[1] == "susp")) {
+    std::fprintf(stderr, "lbib_bench_ab: susp compares only with susp\n");
+    return 2;
+  }
   const int threads = argc > 4 ? std::atoi(argv[4]) : 2, pairs = argc > 5 ? std::atoi(argv[5]) : 40;
   if (threads < 1 || pairs < 1) {
     std::fprintf(stderr, "lbib_bench_ab: threads and pairs must be >= 1\n");
     return 2;
   }
   const Api api[2] = {load(argv[1]), load(argv[2])};
-  std::printf("lbib_bench_ab: A = %s\n               B = %s\nscene %s, %d threads, %d pairs of 2 steps each per run\n",
-              argv[1], argv[2], scene.c_str(), threads, pairs);
+  std::printf(
+      "lbib_bench_ab: A = %s\n               B = %s\nscene %s, %d threads, %d pairs of 2 steps "
+      "each per run\n",
+      argv[1], argv[2], arg.c_str(), threads, pairs);
   double med[2][2][kParts];  // [run: A first, B first][library][part]
   measure(api, 0, scene, threads, pairs, med[0]);
   measure(api, 1, scene, threads, pairs, med[1]);
   std::printf("\nmedian ms per step        A first               B first        B/A (geometric mean)\n");
   std::printf("part            A        B      B/A       A        B      B/A\n");
-  const int parts = scene == "susp" ? kParts : 2;
+  const int parts = scene[0] == "susp" ? kParts : 2;
   for (int k = 0; k < parts; ++k) {
     // (A part that took no time, as the wait on 1 thread, has no ratio: nan.)
     const double nan = std::nan("");
@@ -196,6 +213,19 @@ int main(int argc, char** argv) {
     const double r1 = med[1][0][k] > 0 ? med[1][1][k] / med[1][0][k] : nan;
     std::printf("%-8s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f    %6.3f\n", kNames[k], med[0][0][k], med[0][1][k], r0,
                 med[1][0][k], med[1][1][k], r1, std::sqrt(r0 * r1));
+  }
+  if (scene[0] != scene[1]) {
+    // Fluid cells of each scene (the sphere's solid cells take no step).
+    double fluid[2];
+    for (int v = 0; v < 2; ++v) {
+      fluid[v] = 128.0 * 128.0 * 128.0;
+      if (scene[v].rfind("sphere", 0) == 0)
+        for (const uint8_t m : lbib::bench::sphere_mask(128)) fluid[v] -= m;
+    }
+    const double r0 = med[0][1][1] / med[0][0][1], r1 = med[1][1][1] / med[1][0][1];
+    std::printf("\nfluid time per fluid cell, B/A: %.3f (A first %.3f, B first %.3f)\n",
+                std::sqrt(r0 * r1) * fluid[0] / fluid[1], r0 * fluid[0] / fluid[1],
+                r1 * fluid[0] / fluid[1]);
   }
   return 0;
 }
