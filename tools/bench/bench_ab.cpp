@@ -17,7 +17,8 @@
 //
 //   lbib_bench_ab LIB_A LIB_B [scene=susp, or SCENE_A:SCENE_B] [threads=2] [pairs=40]
 //   scenes: box-d, box-f (periodic 128³, double or float populations), walls-d,
-//   walls-f (closed box), sphere-d, sphere-f (periodic box around a solid sphere of
+//   walls-f (closed box), lid-d, lid-f (the closed box with its z max face moving at
+//   0.05 along x), sphere-d, sphere-f (periodic box around a solid sphere of
 //   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³)
 //
 // A check of the tool itself: the same library file copied twice gave ratios
@@ -108,9 +109,13 @@ lbib_sim* build(const Api& a, const std::string& scene, int threads) {
   if (scene.rfind("sphere", 0) == 0) {
     const std::vector<uint8_t> mask = lbib::bench::sphere_mask(N);
     ok(a, a.set_solid(s, mask.data(), int64_t(mask.size())), "solid");
-  } else if (scene.rfind("walls", 0) == 0) {
-    const double u0[3] = {0.0, 0.0, 0.0};
-    for (int f = 0; f < 6; ++f) ok(a, a.set_boundary(s, f, LBIB_BC_WALL, u0), "wall");
+  } else if (scene.rfind("walls", 0) == 0 || scene.rfind("lid", 0) == 0) {
+    const double u0[3] = {0.0, 0.0, 0.0}, lid[3] = {0.05, 0.0, 0.0};
+    for (int f = 0; f < 5; ++f) ok(a, a.set_boundary(s, f, LBIB_BC_WALL, u0), "wall");
+    if (scene.rfind("lid", 0) == 0)
+      ok(a, a.set_boundary(s, 5, LBIB_BC_MOVING_WALL, lid), "moving lid");
+    else
+      ok(a, a.set_boundary(s, 5, LBIB_BC_WALL, u0), "wall");
   } else if (susp) {
     // The scene of lbib_bench_suspension: 6 staggered layers of 4 x 4 RBCs.
     ok(a, a.set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI2), "stencil");
