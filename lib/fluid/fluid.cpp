@@ -327,6 +327,12 @@ int64_t Fluid<Real>::slot(int64_t g, int q) const {
 }
 
 template <class Real>
+int64_t Fluid<Real>::link_slot(const Link& ln, int64_t grow, int parity) const {
+  const int64_t G = grid_.ghost_cells();
+  return parity == 0 ? opposite(ln.q) * G + grow + ln.x0 : ln.q * G + ln.nb0;
+}
+
+template <class Real>
 int64_t Fluid<Real>::xwall_index(int64_t g, int q) const {
   const int o = opposite(q);  // the link of g that would meet the x wall
   if (!xwall_live_ || periodic_[0] || cx[o] == 0) return -1;
@@ -338,14 +344,10 @@ int64_t Fluid<Real>::xwall_index(int64_t g, int q) const {
 template <class Real>
 void Fluid<Real>::sync_xwall(bool into_xwall) const {
   const auto& gr = grid_;
-  const int64_t G = gr.ghost_cells();
   for (int64_t r = 0; r < gr.ny * gr.nz; ++r)
     for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
       const Link& ln = xlinks_[size_t(j)];
-      // Its natural slot: where the parity-0 step reads it, or the wall-side slot.
-      const int64_t at = parity_ == 0
-                             ? opposite(ln.q) * G + gr.gcell(0, r % gr.ny, r / gr.ny) + ln.x0
-                             : ln.q * G + ln.nb0;
+      const int64_t at = link_slot(ln, gr.gcell(0, r % gr.ny, r / gr.ny), parity_);
       const auto k = size_t(xwall_slot(r, ln.q));
       if (into_xwall)
         xwall_[k] = f_[size_t(at)];
@@ -868,8 +870,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       const int64_t grow = gr.gcell(0, r % ny, r / ny);
       for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
         const Link& ln = xlinks_[size_t(j)];
-        A[par == 0 ? opposite(ln.q) * G + grow + ln.x0 : ln.q * G + ln.nb0] =
-            T[xwall_slot(r, ln.q)];
+        A[link_slot(ln, grow, par)] = T[xwall_slot(r, ln.q)];
       }
     };
     auto xwall_out = [&](int64_t r) __attribute__((noinline)) {
@@ -878,7 +879,8 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
         const Link& ln = xlinks_[size_t(j)];
         const int q = ln.q;
-        const Real from = par == 0 ? A[opposite(q) * G + grow + ln.x0] : A[q * G + ln.nb0];
+        // (the kernel stored post-collision q of x0 in that same slot)
+        const Real from = A[link_slot(ln, grow, par)];
         const Real v = from - lk.k6[q] * rho_buf[size_t(ln.x0)] * lk.cuw[ln.flag][q];
         T[xwall_slot(r, q)] = v;
         sus |= out_of_bounds(v, lk.lo[q]);

@@ -290,6 +290,9 @@ class Fluid {
   std::vector<int64_t> run_begin_, link_begin_;
   std::vector<Run> runs_;
   std::vector<Link> links_;
+  // Natural slot at `parity` of the value of single-cell link ln of the row whose
+  // padded cell x = 0 is grow: where a parity-0 step reads it, or the wall side.
+  int64_t link_slot(const Link& ln, int64_t grow, int parity) const;
   // The links into x walls (x1 = x0 + 1), apart, by row in the same way.
   std::vector<int64_t> xlink_begin_;
   std::vector<Link> xlinks_;
