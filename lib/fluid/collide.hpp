@@ -193,11 +193,18 @@ inline __attribute__((always_inline)) Real collide(Real* f, Real F0, Real F1, Re
     R[cl] = k.wp * B[cl] - k.k3[cl] * uF;
     S[cl] = k.s3 * wr[cl];
   });
+  // The pairs' update and the MRT corrections below are lambdas forced inline: with
+  // the MRT body GCC's inliner stopped short in the kernel's tail line (a second copy
+  // of the cell update in the same function) and left them as calls there, so that
+  // loop was not vectorised ("control flow in loop"): MRT float around a solid ran
+  // ~80 % slower per fluid cell than the periodic box, and double MRT could not use
+  // the blocked loop at all. (The pairs' update is TRT's too: its kernels came out
+  // scheduled a little otherwise, no faster or slower by lbib_bench_ab.)
   Real r0 = Real(0);                    // MRT: non-equilibrium + half source of the rest population
   Real rp[Q / 2] = {}, rm[Q / 2] = {};  // ... of the pairs' even and odd parts
   if constexpr (C == Collision::MRT) r0 = (f[0] - B[0]) - Real(1.5 * w[0]) * uF;
   f[0] = k.a0 * f[0] + R[0];
-  unroll<Q / 2>([&](auto Pp) {
+  unroll<Q / 2>([&](auto Pp) __attribute__((always_inline)) {
     constexpr int p = decltype(Pp)::value, a = 2 * p + 1, b = a + 1, cl = weight_class(a);
     const Real cu = cdot<a>(u0, u1, u2);
     const Real cF = cdot<a>(F0, F1, F2);
@@ -215,19 +222,19 @@ inline __attribute__((always_inline)) Real collide(Real* f, Real F0, Real F1, Re
   if constexpr (C == Collision::MRT) {
     // Moment k of r: even k: M_k0 r0 + 2 Σ_p M_ka rp; odd k: 2 Σ_p M_ka rm. Then
     // f += c_k (that) M_k: on the pair's even part for even k, odd part for odd k.
-    unroll<kMoments>([&](auto K) {
+    unroll<kMoments>([&](auto K) __attribute__((always_inline)) {
       constexpr int mk = decltype(K)::value;
       constexpr bool ev = even_moment(mk);
       Real sum = Real(0);
       if constexpr (ev && basis(mk, 0) != 0) sum = Real(basis(mk, 0)) * r0;
-      unroll<Q / 2>([&](auto Pp) {
+      unroll<Q / 2>([&](auto Pp) __attribute__((always_inline)) {
         constexpr int p = decltype(Pp)::value, a = 2 * p + 1;
         constexpr int mka = 2 * basis(mk, a);
         if constexpr (mka != 0) sum += Real(mka) * (ev ? rp[p] : rm[p]);
       });
       const Real amp = k.c[mk] * sum;
       if constexpr (ev && basis(mk, 0) != 0) f[0] += Real(basis(mk, 0)) * amp;
-      unroll<Q / 2>([&](auto Pp) {
+      unroll<Q / 2>([&](auto Pp) __attribute__((always_inline)) {
         constexpr int p = decltype(Pp)::value, a = 2 * p + 1, b = a + 1;
         constexpr int mka = basis(mk, a);
         if constexpr (mka != 0) {

@@ -138,7 +138,7 @@ inline void store_tail(double* dst, const double* src, int r) {
 // - the flags are plain `|=` reductions of `&`-combined compares (a short-circuit
 //   `&&` would make the second compare conditional, and a floating-point compare
 //   may trap, so GCC would not if-convert the body).
-template <Collision C, bool HasField, bool Blocked, class Real, int... I>
+template <Collision C, bool HasField, class Real, int... I>
 void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, int64_t gap,
                     const double* __restrict frow, const Real* bF, const Coeffs<Real>& k,
                     Real* __restrict rho_buf, int& bad, int& suspect, Each<I, Real*>... pp) {
@@ -168,7 +168,7 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
   }
 #define LBIB_RUN_SLOT(x) pp[x]
 #define LBIB_FLUID_CELL(x) LBIB_CELL_AT(x, LBIB_RUN_SLOT, frow, rho_buf)
-  // Blocked: one cache line of each of the 19 streams per block, and before each
+  // Blocks of one cache line of each of the 19 streams, and before each
   // block a software prefetch (for writing: the lines are written back) of the line
   // 8 blocks ahead. The hardware prefetchers lose some of 19 concurrent streams as
   // soon as a row does a little scattered work too (the bounce-back of walls normal
@@ -176,12 +176,11 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
   // third slower there, and 20-35 % slower even in the plain periodic box. Prefetching a
   // whole block of lines at once floods the miss buffers, and a run-time block end
   // costs a vector loop set-up per block: both were slower still
-  // (docs/performance.md). GCC 12 does not if-convert the double MRT body inside
-  // the fixed-length block loop ("control flow in loop"), so that variant keeps the
-  // plain loop; the remainder of a run (< one line) is one masked vector line with
-  // AVX-512 (below), a scalar loop otherwise.
+  // (docs/performance.md). The remainder of a run (< one line) is one masked vector
+  // line with AVX-512 (below), a scalar loop otherwise. (Every variant, the MRT ones
+  // included, since collide()'s MRT loops are forced inline: see there.)
   constexpr int64_t V = 64 / int64_t(sizeof(Real)), ahead = 8 * V;
-  if constexpr (Blocked) {
+  {
     int64_t xb = x0;
     for (; xb + V <= x1; xb += V) {
       // (past the run's end, the same distance into the next run: its first 7
@@ -220,9 +219,6 @@ void run_cells_impl(std::integer_sequence<int, I...>, int64_t x0, int64_t x1, in
     // compiled there too: in an #else, GCC shaped the kernel otherwise and the
     // float sphere of lbib_bench_fluid ran 5 % slower, lbib_bench_ab.)
     for (int64_t x = xb; x < x1; ++x) LBIB_FLUID_CELL(x)
-  } else {
-#pragma GCC ivdep
-    for (int64_t x = x0; x < x1; ++x) LBIB_FLUID_CELL(x)
   }
 #undef LBIB_FLUID_CELL
 #undef LBIB_RUN_SLOT
@@ -235,8 +231,7 @@ template <Collision C, bool HasField, class Real, int... I>
 inline void run_cells_unpack(std::integer_sequence<int, I...> seq, Real* const* p, int64_t x0, int64_t x1,
                              int64_t gap, const double* frow, const Real* bF, const Coeffs<Real>& k,
                              Real* rho_buf, int& bad, int& suspect) {
-  constexpr bool blocked = !(C == Collision::MRT && sizeof(Real) == 8);
-  run_cells_impl<C, HasField, blocked, Real>(seq, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect, p[I]...);
+  run_cells_impl<C, HasField, Real>(seq, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect, p[I]...);
 }
 
 template <Collision C, bool HasField, class Real>

@@ -19,7 +19,8 @@
 //   scenes: box-d, box-f (periodic 128³, double or float populations), walls-d,
 //   walls-f (closed box), lid-d, lid-f (the closed box with its z max face moving at
 //   0.05 along x), sphere-d, sphere-f (periodic box around a solid sphere of
-//   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³)
+//   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³);
+//   all but susp TRT, or MRT with an m after the precision (box-dm, sphere-fm, ...)
 //
 // A check of the tool itself: the same library file copied twice gave ratios
 // within ~1.5 % (0.985–1.010; the wait apart).
@@ -103,7 +104,10 @@ lbib_sim* build(const Api& a, const std::string& scene, int threads) {
   lbib_sim* s = nullptr;
   ok(a, a.create(&s, N, N, N), "create");
   ok(a, a.set_int(s, LBIB_OPT_NUM_THREADS, threads), "threads");
-  if (ends_with(scene, "-f")) ok(a, a.set_int(s, LBIB_OPT_PRECISION, LBIB_PRECISION_FLOAT), "precision");
+  if (ends_with(scene, "-f") || ends_with(scene, "-fm"))
+    ok(a, a.set_int(s, LBIB_OPT_PRECISION, LBIB_PRECISION_FLOAT), "precision");
+  if (ends_with(scene, "m"))
+    ok(a, a.set_int(s, LBIB_OPT_COLLISION, LBIB_COLLISION_MRT), "collision");
   const double body[3] = {1e-6, 0.0, 0.0};
   ok(a, a.set_vec3(s, LBIB_OPT_BODY_FORCE, body), "body force");
   if (scene.rfind("sphere", 0) == 0) {
