@@ -99,6 +99,15 @@ std::vector<Scene> scenes() {
     c.faces[1] = moving(0, 0.02, -0.01);
     s.push_back(c);
   }
+  // A closed box on the parallel path: the x walls' links at the box's edges and
+  // corners (where they meet y and z walls, one of them moving too).
+  {
+    Scene c{{32, 24, 24}, {}, 0.05, true, "parallel-closed-box"};
+    for (int f = 0; f < 6; ++f) c.faces[size_t(f)] = wall();
+    c.faces[0] = moving(0, 0.02, -0.01);
+    c.faces[5] = moving(0.03, 0, 0);
+    s.push_back(c);
+  }
   return s;
 }
 
@@ -265,12 +274,13 @@ TEST(FluidKernels, BadDensityIsRefusedBeforeWriting) {
 
 // A step whose own result has a collapsed density: the step itself completes (its
 // input was fine), the next one is refused and leaves that result in place, and
-// the reference refuses the same step at the same cell.
-TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
-  Scene s{{8, 6, 5}, {}, 0.0, true, "collapse"};
+// the reference refuses the same step at the same cell. Periodic, and at an edge of
+// a closed box next to its moving x wall (whose links keep their values apart
+// between steps: the refused step leaves those too, and the state it keeps is the
+// reference's; the collapse reaches the corner cell, which is reported).
+void collapse(const Scene& s, int64_t c) {
   for (int threads : {1, 2}) {
     Pair<double> p(s, 99u);
-    const int64_t c = 4 + 8 * (3 + 6 * 2);
     for (int a = 0; a < 3; ++a) p.force[size_t(3 * c + a)] = 0.0;
     p.force[size_t(3 * c)] = 40.0;  // a wild kick: outgoing populations go strongly negative
     const Relaxation r = relaxation(Collision::TRT, 0.9);
@@ -291,6 +301,14 @@ TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
     bool exact = false;
     EXPECT_LT(p.max_diff(exact), 1e-12) << "both keep the last good state";
   }
+}
+
+TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
+  collapse(Scene{{8, 6, 5}, {}, 0.0, true, "collapse"}, 4 + 8 * (3 + 6 * 2));
+  Scene box{{8, 6, 5}, {}, 0.0, true, "collapse-closed-box"};
+  for (int f = 0; f < 6; ++f) box.faces[size_t(f)] = wall();
+  box.faces[0] = moving(0, 0.03, 0.01);
+  collapse(box, 0 + 8 * (0 + 6 * 1));
 }
 
 }  // namespace
