@@ -250,7 +250,6 @@ Fluid<Real>::Fluid(const Grid& grid) : grid_(grid) {
   f_.reserve(G * Q);
   advise_huge_pages(f_.data(), G * Q * sizeof(Real));
   f_.assign(G * Q, Real(0));
-  xwall_.assign(size_t(10 * grid_.ny * grid_.nz), Real(0));
   placed_ = f_.data();
   suspect_ = false;  // rest everywhere
   rebuild_flags();
@@ -435,6 +434,10 @@ void Fluid<Real>::rebuild_flags() {
     link_begin_[static_cast<size_t>(r + 1)] = int64_t(links_.size());
     xlink_begin_[static_cast<size_t>(r + 1)] = int64_t(xlinks_.size());
   }
+  // The x walls' values apart, only where there are x walls (every caller put them
+  // back first: nothing is kept in xwall_ here).
+  assert(!xwall_live_);
+  xwall_.assign(periodic_[0] ? 0 : size_t(10 * rows), Real(0));
 }
 
 template <class Real>

@@ -299,7 +299,7 @@ class Fluid {
   // (mutable: the const populations() puts the x walls' values back, which changes
   // no population)
   mutable std::vector<Real> f_;
-  mutable std::vector<Real> xwall_;
+  mutable std::vector<Real> xwall_;  // (empty while x is periodic)
   bool xwall_live_ = false;
   const Real* placed_ = nullptr;  // the buffer advised to use huge pages
   int parity_ = 0;
