@@ -885,17 +885,23 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       }
       suspect |= sus;
     };
+    // The rows' pointers by parity: slot offsets of cell x = 0 from its padded index
+    // (at parity 1 away from the y and z faces, where nothing wraps).
+    int64_t off[Q];
+    for (int q = 0; q < Q; ++q)
+      off[q] = par == 0 ? q * G : opposite(q) * G - gr.goffset(cx[q], cy[q], cz[q]);
     auto row = [&](int64_t r) {
       const int64_t y = r % ny, z = r / ny;
       prefetch_row(r + 1);
       Real* p[Q];
-      for (int q = 0; q < Q; ++q) {
-        if (par == 0) {
-          p[q] = A + q * G + gr.gcell(0, y, z);
-        } else {
-          // Population q of x is in slot (opp q, x − c_q).
-          p[q] = A + opposite(q) * G + gr.gcell(0, wrap(y - cy[q], ny, py), wrap(z - cz[q], nz, pz)) - cx[q];
-        }
+      const int64_t g0 = gr.gcell(0, y, z);
+      if (par == 0 || (y > 0 && y < ny - 1 && z > 0 && z < nz - 1)) {
+        for (int q = 0; q < Q; ++q) p[q] = A + off[q] + g0;
+      } else {
+        // Population q of x is in slot (opp q, x − c_q).
+        for (int q = 0; q < Q; ++q)
+          p[q] = A + opposite(q) * G +
+                 gr.gcell(0, wrap(y - cy[q], ny, py), wrap(z - cz[q], nz, pz)) - cx[q];
       }
       const double* frow = HasField ? force + 3 * nx * r : nullptr;
       int bad = 0;
