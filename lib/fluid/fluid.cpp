@@ -910,7 +910,11 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       // copied into the ghost slots the unwrapped pointers reach, and back after: 5
       // values per end cell, each slot owned by that cell alone.
       const bool wrap_x = par == 1 && px;
-      const bool left = wrap_x && !solid_[size_t(nx * r)], right = wrap_x && !solid_[size_t(nx * r + nx - 1)];
+      // (Whether the end cells are fluid, from the row's runs, which the row reads
+      // anyway: a load from the solid mask per row was a tenth of the row's own time.)
+      const int64_t rb = run_begin_[size_t(r)], re = run_begin_[size_t(r + 1)];
+      const bool left = wrap_x && re > rb && runs_[size_t(rb)].x0 == 0;
+      const bool right = wrap_x && re > rb && runs_[size_t(re - 1)].x1 == nx;
       auto ghost_copy = [&](bool in) {
         for (int q = 0; q < Q; ++q) {
           if (cx[q] == 0) continue;
