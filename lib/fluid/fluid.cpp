@@ -864,6 +864,50 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // after, the bounce-back from the slot its kernel wrote into xwall_ (as the link
     // pass below does it). Apart from the row's code: inlined there, they made the
     // rows of a periodic box 10 % slower.
+    // Rows away from the y and z faces (y in [1, ny − 2], z in [1, nz − 2]) have the
+    // same x-wall links at each fluid end cell, whatever the row: the 5 with c_x < 0
+    // of cell 0 and the 5 with c_x > 0 of cell nx − 1, each into a ghost of its x
+    // face alone (flag of that face). Their slots are the row's padded index plus an
+    // offset per link and parity, and link j of a row end (in x_rank order) is its
+    // xwall_ entry j: the copies there need none of the per-link data of xlinks_
+    // (whose reading, by perf, was most of the copies' time).
+    struct {
+      int q[10];
+      int64_t off[10];
+      Real cuw[10];
+      int64_t x0[10];
+    } xw{};
+    if (!px)
+      for (int q = 0; q < Q; ++q) {
+        if (cx[q] == 0) continue;
+        const int end = cx[q] > 0 ? 1 : 0, j = 5 * end + x_rank[size_t(q)];
+        const int64_t x0 = end ? nx - 1 : 0;
+        xw.q[j] = q;
+        xw.x0[j] = x0;
+        xw.off[j] = x0 + (par == 0 ? opposite(q) * G : q * G + gr.goffset(cx[q], cy[q], cz[q]));
+        const int fl = faces_[size_t(end)].kind == BcKind::MovingWall ? 2 + end : 1;
+        xw.cuw[j] = lk.cuw[fl][q];
+      }
+    auto xwall_in_inner = [&](int64_t r, int64_t grow, bool left, bool right)
+        __attribute__((noinline)) {
+      const Real* t = T + 10 * r;
+      if (left)
+        for (int j = 0; j < 5; ++j) A[grow + xw.off[j]] = t[j];
+      if (right)
+        for (int j = 5; j < 10; ++j) A[grow + xw.off[j]] = t[j];
+    };
+    auto xwall_out_inner = [&](int64_t r, int64_t grow, bool left, bool right)
+        __attribute__((noinline)) {
+      Real* t = T + 10 * r;
+      int sus = 0;
+      for (int j = left ? 0 : 5; j < (right ? 10 : 5); ++j) {
+        const int q = xw.q[j];
+        const Real v = A[grow + xw.off[j]] - lk.k6[q] * rho_buf[size_t(xw.x0[j])] * xw.cuw[j];
+        t[j] = v;
+        sus |= out_of_bounds(v, lk.lo[q]);
+      }
+      suspect |= sus;
+    };
     auto xwall_in = [&](int64_t r) __attribute__((noinline)) {
       const int64_t grow = gr.gcell(0, r % ny, r / ny);
       for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
@@ -911,10 +955,12 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       // values per end cell, each slot owned by that cell alone.
       const bool wrap_x = par == 1 && px;
       // (Whether the end cells are fluid, from the row's runs, which the row reads
-      // anyway: a load from the solid mask per row was a tenth of the row's own time.)
+      // anyway: a load from the solid mask per row was a tenth of the row's own time.
+      // The x walls' copies below use them too.)
       const int64_t rb = run_begin_[size_t(r)], re = run_begin_[size_t(r + 1)];
-      const bool left = wrap_x && re > rb && runs_[size_t(rb)].x0 == 0;
-      const bool right = wrap_x && re > rb && runs_[size_t(re - 1)].x1 == nx;
+      const bool end0 = re > rb && runs_[size_t(rb)].x0 == 0,
+                 end1 = re > rb && runs_[size_t(re - 1)].x1 == nx;
+      const bool left = wrap_x && end0, right = wrap_x && end1;
       auto ghost_copy = [&](bool in) {
         for (int q = 0; q < Q; ++q) {
           if (cx[q] == 0) continue;
@@ -930,7 +976,13 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         }
       };
       if (wrap_x) ghost_copy(true);
-      if (!px) xwall_in(r);
+      const bool inner = y > 0 && y < ny - 1 && z > 0 && z < nz - 1;
+      if (!px) {
+        if (inner)
+          xwall_in_inner(r, g0, end0, end1);
+        else
+          xwall_in(r);
+      }
       for (int64_t j = run_begin_[size_t(r)], je = run_begin_[size_t(r + 1)]; j < je; ++j) {
         // (gap: from this run's end to the next run of the row, where the prefetch
         // ahead continues; after the last run it runs on into the next row)
@@ -969,7 +1021,12 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         }
         suspect |= sus;
       }
-      if (!px) xwall_out(r);
+      if (!px) {
+        if (inner)
+          xwall_out_inner(r, g0, end0, end1);
+        else
+          xwall_out(r);
+      }
       if (bad) {
         for (int64_t j = run_begin_[size_t(r)]; j < run_begin_[size_t(r + 1)]; ++j)
           for (int64_t x = runs_[size_t(j)].x0; x < runs_[size_t(j)].x1; ++x)
