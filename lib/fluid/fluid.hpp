@@ -293,9 +293,10 @@ class Fluid {
   // Natural slot at `parity` of the value of single-cell link ln of the row whose
   // padded cell x = 0 is grow: where a parity-0 step reads it, or the wall side.
   int64_t link_slot(const Link& ln, int64_t grow, int parity) const;
-  // The links into x walls (x1 = x0 + 1), apart, by row in the same way. (The step
-  // reads them only in the rows at the y and z faces: elsewhere every fluid end cell
-  // has the same 5, whose slots it takes from a table of offsets per parity.)
+  // The links into x walls (x1 = x0 + 1), apart, by row in the same way. (The step's
+  // copies read them only in the rows at the y and z faces: elsewhere every fluid end
+  // cell has the same 5, whose slots they take from a table of offsets per parity.
+  // sync_xwall walks them all.)
   std::vector<int64_t> xlink_begin_;
   std::vector<Link> xlinks_;
   // (mutable: the const populations() puts the x walls' values back, which changes

@@ -78,6 +78,21 @@ std::vector<Scene> scenes() {
     c.faces[3] = moving(0.05, 0, 0);
     s.push_back(c);
   }
+  // x walls on thin rows (the rows away from the y and z faces take the step's
+  // table of the x walls' links): one cell between two moving x faces, and two cells
+  // with solids (some rows wholly solid, some end cells solid).
+  {
+    Scene c{{1, 4, 4}, {}, 0.0, true, "x-moving-nx1"};
+    c.faces[0] = moving(0, 0.02, 0);
+    c.faces[1] = moving(0, 0, -0.03);
+    s.push_back(c);
+  }
+  {
+    Scene c{{2, 5, 5}, {}, 0.2, true, "x-walls-nx2"};
+    c.faces[0] = moving(0, 0.03, 0.01);
+    c.faces[1] = wall();
+    s.push_back(c);
+  }
   {
     Scene c{{1, 4, 3}, {}, 0.0, false, "all-walls-nx1"};
     for (int f = 0; f < 6; ++f) c.faces[size_t(f)] = f == 3 ? moving(0.03, 0, 0.01) : wall();
@@ -274,10 +289,11 @@ TEST(FluidKernels, BadDensityIsRefusedBeforeWriting) {
 
 // A step whose own result has a collapsed density: the step itself completes (its
 // input was fine), the next one is refused and leaves that result in place, and
-// the reference refuses the same step at the same cell. Periodic, and at an edge of
-// a closed box next to its moving x wall (whose links keep their values apart
-// between steps: the refused step leaves those too, and the state it keeps is the
-// reference's; the collapse reaches the corner cell, which is reported).
+// the reference refuses the same step at the same cell. Periodic, and in a closed
+// box at a cell next to its moving x wall, in a row away from the y and z faces
+// (whose x-wall links keep their values apart between steps, copied by the step's
+// table of them: the refused step leaves those too, and the state it keeps is the
+// reference's).
 void collapse(const Scene& s, int64_t c) {
   for (int threads : {1, 2}) {
     Pair<double> p(s, 99u);
@@ -308,7 +324,7 @@ TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
   Scene box{{8, 6, 5}, {}, 0.0, true, "collapse-closed-box"};
   for (int f = 0; f < 6; ++f) box.faces[size_t(f)] = wall();
   box.faces[0] = moving(0, 0.03, 0.01);
-  collapse(box, 0 + 8 * (0 + 6 * 1));
+  collapse(box, 0 + 8 * (2 + 6 * 2));
 }
 
 }  // namespace
