@@ -159,8 +159,19 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     const int kind = int(faces[size_t(4 * k)]);
     if (kind < 0 || kind > 2) bad("boundary kind");
     fb[size_t(k)].kind = static_cast<fluid::BcKind>(kind);
-    for (int a = 0; a < 3; ++a) fb[size_t(k)].u[size_t(a)] = faces[size_t(4 * k + 1 + a)];
+    for (int a = 0; a < 3; ++a) {
+      fb[size_t(k)].u[size_t(a)] = faces[size_t(4 * k + 1 + a)];
+      if (!std::isfinite(faces[size_t(4 * k + 1 + a)]))
+        bad("wall velocity of face " + std::to_string(k));
+    }
   }
+  // (lbib_sim_set_boundary keeps an axis periodic on both faces or on neither; the
+  // fluid step relies on it)
+  for (int a = 0; a < 3; ++a)
+    if ((fb[size_t(2 * a)].kind == fluid::BcKind::Periodic) !=
+        (fb[size_t(2 * a + 1)].kind == fluid::BcKind::Periodic))
+      bad("faces " + std::to_string(2 * a) + " and " + std::to_string(2 * a + 1) +
+          " of one axis, one periodic and the other not");
   const int64_t n = s.grid_.cells();
   const auto solid = r.get_array<uint8_t>("solid", size_t(n));
   s.with_fluid([&](auto& fl) {

@@ -1,14 +1,17 @@
 // VTK snapshots and checkpoints of a whole simulation, through the C ABI.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "io/checkpoint_file.hpp"
 #include "sim_fixture.hpp"
 
 namespace {
@@ -204,6 +207,45 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
     EXPECT_EQ(lbib_checkpoint_load(&out, p.c_str()), c.status) << c.name;
     EXPECT_EQ(out, nullptr);
     EXPECT_NE(std::string(lbib_last_error()).find(c.words), std::string::npos) << c.name << ": " << lbib_last_error();
+  }
+  // Well-formed files (every check of the format passes) whose boundary faces no
+  // lbib_sim_set_boundary could have made: an axis periodic on one face only (the
+  // fluid step assumes both or neither), a wall velocity that is not finite.
+  {
+    const lbib::io::CheckpointReader r(good);
+    auto with_faces = [&](const std::string& name, auto&& edit) {
+      lbib::io::CheckpointWriter w;
+      for (const std::string& sec : r.sections()) {
+        std::vector<uint8_t> b = r.get(sec);
+        if (sec == "faces") {
+          std::vector<double> f(b.size() / sizeof(double));
+          std::memcpy(f.data(), b.data(), b.size());
+          edit(f);
+          std::memcpy(b.data(), f.data(), b.size());
+        }
+        w.add(sec, b.data(), b.size());
+      }
+      const std::string p = dir + "/" + name + ".lbchk";
+      w.save(p);
+      return p;
+    };
+    // faces: 4 doubles per face (kind, u); face 1 (x max) a wall, face 0 periodic
+    const std::string half =
+        with_faces("half_periodic", [](std::vector<double>& f) { f[4] = 1.0; });
+    const std::string nan =
+        with_faces("nan_wall", [](std::vector<double>& f) { f[4 * 5 + 1] = std::nan(""); });
+    for (const auto& [p, words] : {std::pair{half, "faces 0 and 1 of one axis"},
+                                   std::pair{nan, "wall velocity of face 5"}}) {
+      lbib_sim* out = reinterpret_cast<lbib_sim*>(0x1);
+      EXPECT_EQ(lbib_checkpoint_load(&out, p.c_str()), LBIB_EFORMAT) << p;
+      EXPECT_EQ(out, nullptr);
+      EXPECT_NE(std::string(lbib_last_error()).find(words), std::string::npos) << lbib_last_error();
+    }
+    // (the same rewrite with nothing edited loads: the test edits only what it says)
+    const std::string same = with_faces("same", [](std::vector<double>&) {});
+    lbib_sim* out = nullptr;
+    EXPECT_EQ(lbib_checkpoint_load(&out, same.c_str()), LBIB_OK) << lbib_last_error();
+    lbib_sim_destroy(out);
   }
   lbib_sim* out = nullptr;
   EXPECT_EQ(lbib_checkpoint_load(&out, (dir + "/missing.lbchk").c_str()), LBIB_EIO);
