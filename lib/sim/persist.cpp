@@ -164,6 +164,11 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
       if (!std::isfinite(faces[size_t(4 * k + 1 + a)]))
         bad("wall velocity of face " + std::to_string(k));
     }
+    // (and as lbib_sim_set_boundary has them: tangential, below 0.3)
+    const auto& u = fb[size_t(k)].u;
+    if (fb[size_t(k)].kind == fluid::BcKind::MovingWall &&
+        (u[size_t(k / 2)] != 0.0 || !(u[0] * u[0] + u[1] * u[1] + u[2] * u[2] < 0.09)))
+      bad("wall velocity of face " + std::to_string(k));
   }
   // (lbib_sim_set_boundary keeps an axis periodic on both faces or on neither; the
   // fluid step relies on it)

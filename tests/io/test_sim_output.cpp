@@ -210,7 +210,8 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
   }
   // Well-formed files (every check of the format passes) whose boundary faces no
   // lbib_sim_set_boundary could have made: an axis periodic on one face only (the
-  // fluid step assumes both or neither), a wall velocity that is not finite.
+  // fluid step assumes both or neither), a wall velocity that is not finite, not
+  // tangential or not below 0.3.
   {
     const lbib::io::CheckpointReader r(good);
     auto with_faces = [&](const std::string& name, auto&& edit) {
@@ -234,8 +235,15 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
         with_faces("half_periodic", [](std::vector<double>& f) { f[4] = 1.0; });
     const std::string nan =
         with_faces("nan_wall", [](std::vector<double>& f) { f[4 * 5 + 1] = std::nan(""); });
-    for (const auto& [p, words] : {std::pair{half, "faces 0 and 1 of one axis"},
-                                   std::pair{nan, "wall velocity of face 5"}}) {
+    // the moving z max face: a normal component, a speed of 0.3
+    const std::string normal =
+        with_faces("normal_wall", [](std::vector<double>& f) { f[4 * 5 + 3] = 0.01; });
+    const std::string fast =
+        with_faces("fast_wall", [](std::vector<double>& f) { f[4 * 5 + 1] = 0.3; });
+    for (const auto& [p, words] :
+         {std::pair{half, "faces 0 and 1 of one axis"}, std::pair{nan, "wall velocity of face 5"},
+          std::pair{normal, "wall velocity of face 5"},
+          std::pair{fast, "wall velocity of face 5"}}) {
       lbib_sim* out = reinterpret_cast<lbib_sim*>(0x1);
       EXPECT_EQ(lbib_checkpoint_load(&out, p.c_str()), LBIB_EFORMAT) << p;
       EXPECT_EQ(out, nullptr);
