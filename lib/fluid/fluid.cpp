@@ -604,12 +604,20 @@ void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const doub
   // the periodic end cells are done apart; walls live in the ghost layer). Set up
   // once per row: with the IBM's marked blocks a row has several spans, and the 19
   // wrapped row offsets cost more than a short span's moments.
+  // (Away from the y and z faces nothing wraps: one add per pointer, as in the step.)
   const Real* p[Q];
-  for (int q = 0; q < Q; ++q)
-    p[q] = parity == 0 ? f_.data() + q * G + gr.gcell(0, y, z)
-                        : f_.data() + opposite(q) * G +
-                              gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
-                              cx[q];
+  const int64_t g0 = gr.gcell(0, y, z);
+  if (parity == 0)
+    for (int q = 0; q < Q; ++q) p[q] = f_.data() + q * G + g0;
+  else if (y > 0 && y < gr.ny - 1 && z > 0 && z < gr.nz - 1)
+    for (int q = 0; q < Q; ++q)
+      p[q] = f_.data() + (opposite(q) * G - gr.goffset(cx[q], cy[q], cz[q])) + g0;
+  else
+    for (int q = 0; q < Q; ++q)
+      p[q] =
+          f_.data() + opposite(q) * G +
+          gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
+          cx[q];
   const bool ends = periodic_[0] ? parity == 1 : xwall_live_;
   const int64_t r = y + gr.ny * z;
   // An end cell: at parity 1 with x periodic, the row pointers with the wrapped
