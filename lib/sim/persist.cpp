@@ -156,18 +156,21 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
   const auto faces = r.get_array<double>("faces", 24);
   std::array<fluid::FaceBc, 6> fb;
   for (int k = 0; k < 6; ++k) {
-    const int kind = int(faces[size_t(4 * k)]);
-    if (kind < 0 || kind > 2) bad("boundary kind");
+    // (a kind that is not one of 0, 1, 2 exactly, NaN included, before any cast)
+    const double kd = faces[size_t(4 * k)];
+    if (!(kd == 0.0 || kd == 1.0 || kd == 2.0)) bad("boundary kind");
+    const int kind = int(kd);
     fb[size_t(k)].kind = static_cast<fluid::BcKind>(kind);
     for (int a = 0; a < 3; ++a) {
       fb[size_t(k)].u[size_t(a)] = faces[size_t(4 * k + 1 + a)];
       if (!std::isfinite(faces[size_t(4 * k + 1 + a)]))
         bad("wall velocity of face " + std::to_string(k));
     }
-    // (and as lbib_sim_set_boundary has them: tangential, below 0.3)
+    // (and as lbib_sim_set_boundary has them: tangential, speed below 0.3, the same
+    // expressions)
     const auto& u = fb[size_t(k)].u;
     if (fb[size_t(k)].kind == fluid::BcKind::MovingWall &&
-        (u[size_t(k / 2)] != 0.0 || !(u[0] * u[0] + u[1] * u[1] + u[2] * u[2] < 0.09)))
+        (u[size_t(k / 2)] != 0.0 || std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) >= 0.3))
       bad("wall velocity of face " + std::to_string(k));
   }
   // (lbib_sim_set_boundary keeps an axis periodic on both faces or on neither; the

@@ -240,10 +240,15 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
         with_faces("normal_wall", [](std::vector<double>& f) { f[4 * 5 + 3] = 0.01; });
     const std::string fast =
         with_faces("fast_wall", [](std::vector<double>& f) { f[4 * 5 + 1] = 0.3; });
+    // a kind that is not a whole 0, 1 or 2 (NaN, 1.5)
+    const std::string nan_kind =
+        with_faces("nan_kind", [](std::vector<double>& f) { f[4 * 2] = std::nan(""); });
+    const std::string half_kind =
+        with_faces("half_kind", [](std::vector<double>& f) { f[4 * 4] = 1.5; });
     for (const auto& [p, words] :
          {std::pair{half, "faces 0 and 1 of one axis"}, std::pair{nan, "wall velocity of face 5"},
-          std::pair{normal, "wall velocity of face 5"},
-          std::pair{fast, "wall velocity of face 5"}}) {
+          std::pair{normal, "wall velocity of face 5"}, std::pair{fast, "wall velocity of face 5"},
+          std::pair{nan_kind, "boundary kind"}, std::pair{half_kind, "boundary kind"}}) {
       lbib_sim* out = reinterpret_cast<lbib_sim*>(0x1);
       EXPECT_EQ(lbib_checkpoint_load(&out, p.c_str()), LBIB_EFORMAT) << p;
       EXPECT_EQ(out, nullptr);
