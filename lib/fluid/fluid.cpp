@@ -321,6 +321,13 @@ int64_t Fluid<Real>::slot(int64_t g, int q) const {
 }
 
 template <class Real>
+int64_t Fluid<Real>::row_offset(int parity, int q) const {
+  const int64_t G = grid_.ghost_cells();
+  // (at parity 1 population q of x is in slot (opp q, x − c_q))
+  return parity == 0 ? q * G : opposite(q) * G - grid_.goffset(cx[q], cy[q], cz[q]);
+}
+
+template <class Real>
 int64_t Fluid<Real>::link_slot(const Link& ln, int64_t grow, int parity) const {
   const int64_t G = grid_.ghost_cells();
   return parity == 0 ? opposite(ln.q) * G + grow + ln.x0 : ln.q * G + ln.nb0;
@@ -607,11 +614,8 @@ void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const doub
   // (Away from the y and z faces nothing wraps: one add per pointer, as in the step.)
   const Real* p[Q];
   const int64_t g0 = gr.gcell(0, y, z);
-  if (parity == 0)
-    for (int q = 0; q < Q; ++q) p[q] = f_.data() + q * G + g0;
-  else if (y > 0 && y < gr.ny - 1 && z > 0 && z < gr.nz - 1)
-    for (int q = 0; q < Q; ++q)
-      p[q] = f_.data() + (opposite(q) * G - gr.goffset(cx[q], cy[q], cz[q])) + g0;
+  if (parity == 0 || inner_row(y, z))
+    for (int q = 0; q < Q; ++q) p[q] = f_.data() + row_offset(parity, q) + g0;
   else
     for (int q = 0; q < Q; ++q)
       p[q] =
@@ -879,22 +883,23 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // offset per link and parity, and link j of a row end (in x_rank order) is its
     // xwall_ entry j: the copies there need none of the per-link data of xlinks_
     // (whose reading, by perf, was most of the copies' time).
+    // The table is the links of the inner row (1, 1) as rebuild_flags makes them
+    // (slots by link_slot, the flag of their ghost), relative to that row.
     struct {
       int q[10];
       int64_t off[10];
       Real cuw[10];
-      int64_t x0[10];
     } xw{};
-    if (!px)
+    if (!px && ny > 2 && nz > 2)
       for (int q = 0; q < Q; ++q) {
         if (cx[q] == 0) continue;
         const int end = cx[q] > 0 ? 1 : 0, j = 5 * end + x_rank[size_t(q)];
-        const int64_t x0 = end ? nx - 1 : 0;
+        const int64_t x0 = end ? nx - 1 : 0, grow = gr.gcell(0, 1, 1),
+                      nb = gr.gcell(x0 + cx[q], 1 + cy[q], 1 + cz[q]);
+        const Link ln{int32_t(x0), int32_t(x0 + 1), q, flag_[size_t(nb)], nb};
         xw.q[j] = q;
-        xw.x0[j] = x0;
-        xw.off[j] = x0 + (par == 0 ? opposite(q) * G : q * G + gr.goffset(cx[q], cy[q], cz[q]));
-        const int fl = faces_[size_t(end)].kind == BcKind::MovingWall ? 2 + end : 1;
-        xw.cuw[j] = lk.cuw[fl][q];
+        xw.off[j] = link_slot(ln, grow, par) - grow;
+        xw.cuw[j] = lk.cuw[ln.flag][q];
       }
     auto xwall_in_inner = [&](int64_t r, int64_t grow, bool left, bool right)
         __attribute__((noinline)) {
@@ -910,7 +915,8 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       int sus = 0;
       for (int j = left ? 0 : 5; j < (right ? 10 : 5); ++j) {
         const int q = xw.q[j];
-        const Real v = A[grow + xw.off[j]] - lk.k6[q] * rho_buf[size_t(xw.x0[j])] * xw.cuw[j];
+        const Real v =
+            A[grow + xw.off[j]] - lk.k6[q] * rho_buf[size_t(j < 5 ? 0 : nx - 1)] * xw.cuw[j];
         t[j] = v;
         sus |= out_of_bounds(v, lk.lo[q]);
       }
@@ -937,17 +943,17 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       }
       suspect |= sus;
     };
-    // The rows' pointers by parity: slot offsets of cell x = 0 from its padded index
-    // (at parity 1 away from the y and z faces, where nothing wraps).
+    // The rows' pointers by parity (row_offset; at parity 1 away from the y and z
+    // faces, where nothing wraps).
     int64_t off[Q];
-    for (int q = 0; q < Q; ++q)
-      off[q] = par == 0 ? q * G : opposite(q) * G - gr.goffset(cx[q], cy[q], cz[q]);
+    for (int q = 0; q < Q; ++q) off[q] = row_offset(par, q);
     auto row = [&](int64_t r) {
       const int64_t y = r % ny, z = r / ny;
       prefetch_row(r + 1);
       Real* p[Q];
       const int64_t g0 = gr.gcell(0, y, z);
-      if (par == 0 || (y > 0 && y < ny - 1 && z > 0 && z < nz - 1)) {
+      const bool inner = inner_row(y, z);
+      if (par == 0 || inner) {
         for (int q = 0; q < Q; ++q) p[q] = A + off[q] + g0;
       } else {
         // Population q of x is in slot (opp q, x − c_q).
@@ -984,7 +990,6 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         }
       };
       if (wrap_x) ghost_copy(true);
-      const bool inner = y > 0 && y < ny - 1 && z > 0 && z < nz - 1;
       if (!px) {
         if (inner)
           xwall_in_inner(r, g0, end0, end1);

@@ -250,6 +250,13 @@ class Fluid {
   int64_t neighbour(int64_t x, int64_t y, int64_t z, int q) const;
   // Slot of population q of padded interior cell g at the current parity.
   int64_t slot(int64_t g, int q) const;
+  // Where population q of a row's cell x is read at `parity`: slot row_offset + the
+  // cell's padded index, in every row away from the y and z faces (inner_row), where
+  // nothing wraps.
+  int64_t row_offset(int parity, int q) const;
+  bool inner_row(int64_t y, int64_t z) const {
+    return y > 0 && y < grid_.ny - 1 && z > 0 && z < grid_.nz - 1;
+  }
   // Index in xwall_ of the value of row r's end cell (x = 0 if c_q < 0, else
   // nx − 1) whose link q meets the x wall.
   static int64_t xwall_slot(int64_t r, int q);
