@@ -161,17 +161,18 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     if (!(kd == 0.0 || kd == 1.0 || kd == 2.0)) bad("boundary kind");
     const int kind = int(kd);
     fb[size_t(k)].kind = static_cast<fluid::BcKind>(kind);
-    for (int a = 0; a < 3; ++a) {
-      fb[size_t(k)].u[size_t(a)] = faces[size_t(4 * k + 1 + a)];
-      if (!std::isfinite(faces[size_t(4 * k + 1 + a)]))
-        bad("wall velocity of face " + std::to_string(k));
+    for (int a = 0; a < 3; ++a) fb[size_t(k)].u[size_t(a)] = faces[size_t(4 * k + 1 + a)];
+    // (a moving wall's velocity as lbib_sim_set_boundary has it)
+    if (fb[size_t(k)].kind == fluid::BcKind::MovingWall) {
+      try {
+        check_wall_velocity(k, fb[size_t(k)].u.data());
+      } catch (const Error& e) {
+        bad("face " + std::to_string(k) + ": " + e.what());
+      }
+    } else if (!(fb[size_t(k)].u == std::array<double, 3>{0.0, 0.0, 0.0})) {
+      bad("face " + std::to_string(k) +
+          ": a resting wall or periodic face has no velocity");  // (NaN included)
     }
-    // (and as lbib_sim_set_boundary has them: tangential, speed below 0.3, the same
-    // expressions)
-    const auto& u = fb[size_t(k)].u;
-    if (fb[size_t(k)].kind == fluid::BcKind::MovingWall &&
-        (u[size_t(k / 2)] != 0.0 || std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) >= 0.3))
-      bad("wall velocity of face " + std::to_string(k));
   }
   // (lbib_sim_set_boundary keeps an axis periodic on both faces or on neither; the
   // fluid step relies on it)

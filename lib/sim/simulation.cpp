@@ -146,22 +146,29 @@ const std::array<fluid::FaceBc, 6>& Simulation::faces() const {
   return with_fluid([](const auto& fl) -> const std::array<fluid::FaceBc, 6>& { return fl.faces(); });
 }
 
+void Simulation::check_wall_velocity(int face, const double* velocity) {
+  if (!velocity)
+    fail(LBIB_EINVAL, "a moving wall needs a velocity (got NULL) on face ", face_name(face));
+  if (!finite3(velocity))
+    fail(LBIB_EINVAL, "wall velocity must be finite, got (", velocity[0], ", ", velocity[1], ", ",
+         velocity[2], ")");
+  const int axis = face / 2;
+  if (velocity[axis] != 0.0)
+    fail(LBIB_EINVAL, "wall velocity on face ", face_name(face),
+         " must be tangential; its normal component is ", velocity[axis]);
+  const double speed =
+      std::sqrt(velocity[0] * velocity[0] + velocity[1] * velocity[1] + velocity[2] * velocity[2]);
+  if (speed >= 0.3)
+    fail(LBIB_EINVAL, "wall speed must be < 0.3 lattice units (Mach < 0.52), got ", speed);
+}
+
 void Simulation::set_boundary(int face, fluid::BcKind kind, const double* velocity) {
   if (face < 0 || face > 5) fail(LBIB_EINVAL, "face must be in [0, 5] (LBIB_FACE_XMIN..ZMAX), got ", face);
   const int k = static_cast<int>(kind);
   if (k < 0 || k > 2) fail(LBIB_EINVAL, "boundary kind must be PERIODIC (0), WALL (1) or MOVING_WALL (2), got ", k);
   std::array<double, 3> u{0.0, 0.0, 0.0};
   if (kind == fluid::BcKind::MovingWall) {
-    if (!velocity) fail(LBIB_EINVAL, "a moving wall needs a velocity (got NULL) on face ", face_name(face));
-    if (!finite3(velocity))
-      fail(LBIB_EINVAL, "wall velocity must be finite, got (", velocity[0], ", ", velocity[1], ", ", velocity[2], ")");
-    const int axis = face / 2;
-    if (velocity[axis] != 0.0)
-      fail(LBIB_EINVAL, "wall velocity on face ", face_name(face), " must be tangential; its normal component is ",
-           velocity[axis]);
-    const double speed = std::sqrt(velocity[0] * velocity[0] + velocity[1] * velocity[1] + velocity[2] * velocity[2]);
-    if (speed >= 0.3)
-      fail(LBIB_EINVAL, "wall speed must be < 0.3 lattice units (Mach < 0.52), got ", speed);
+    check_wall_velocity(face, velocity);
     u = {velocity[0], velocity[1], velocity[2]};
   }
   auto faces = this->faces();

@@ -113,6 +113,10 @@ class Simulation {
   ibm::Stencil stencil() const { return stencil_; }
 
   void set_boundary(int face, fluid::BcKind kind, const double* velocity);
+  // The velocity of a moving wall on `face` (0..5): finite, tangential, speed below
+  // 0.3; throws Error(LBIB_EINVAL) naming what is wrong. (set_boundary and the
+  // checkpoint load.)
+  static void check_wall_velocity(int face, const double* velocity);
   const std::array<fluid::FaceBc, 6>& faces() const;
   void set_solid(const uint8_t* mask, int64_t len);
 

@@ -210,8 +210,9 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
   }
   // Well-formed files (every check of the format passes) whose boundary faces no
   // lbib_sim_set_boundary could have made: an axis periodic on one face only (the
-  // fluid step assumes both or neither), a wall velocity that is not finite, not
-  // tangential or not below 0.3.
+  // fluid step assumes both or neither), a moving wall's velocity that is not finite,
+  // not tangential or not below 0.3, a velocity on a resting wall, a kind that is not
+  // a whole 0, 1 or 2.
   {
     const lbib::io::CheckpointReader r(good);
     auto with_faces = [&](const std::string& name, auto&& edit) {
@@ -240,14 +241,20 @@ TEST(Checkpoint, DamagedFilesAreRefused) {
         with_faces("normal_wall", [](std::vector<double>& f) { f[4 * 5 + 3] = 0.01; });
     const std::string fast =
         with_faces("fast_wall", [](std::vector<double>& f) { f[4 * 5 + 1] = 0.3; });
+    // a velocity on the resting z min face
+    const std::string rest_moving =
+        with_faces("rest_moving", [](std::vector<double>& f) { f[4 * 4 + 1] = 0.01; });
     // a kind that is not a whole 0, 1 or 2 (NaN, 1.5)
     const std::string nan_kind =
         with_faces("nan_kind", [](std::vector<double>& f) { f[4 * 2] = std::nan(""); });
     const std::string half_kind =
         with_faces("half_kind", [](std::vector<double>& f) { f[4 * 4] = 1.5; });
     for (const auto& [p, words] :
-         {std::pair{half, "faces 0 and 1 of one axis"}, std::pair{nan, "wall velocity of face 5"},
-          std::pair{normal, "wall velocity of face 5"}, std::pair{fast, "wall velocity of face 5"},
+         {std::pair{half, "faces 0 and 1 of one axis"},
+          std::pair{nan, "face 5: wall velocity must be finite"},
+          std::pair{normal, "face 5: wall velocity on face"},
+          std::pair{fast, "face 5: wall speed must be < 0.3"},
+          std::pair{rest_moving, "face 4: a resting wall or periodic face has no velocity"},
           std::pair{nan_kind, "boundary kind"}, std::pair{half_kind, "boundary kind"}}) {
       lbib_sim* out = reinterpret_cast<lbib_sim*>(0x1);
       EXPECT_EQ(lbib_checkpoint_load(&out, p.c_str()), LBIB_EFORMAT) << p;
