@@ -1,8 +1,11 @@
-// Channel flows with exact lattice solutions: force-driven Poiseuille flow between
-// halfway bounce-back walls and Couette flow under a moving wall.
+// Channel flows: force-driven Poiseuille flow between halfway bounce-back walls and
+// Couette flow under a moving wall (exact lattice solutions), and Womersley flow
+// under an oscillating body force (second-order convergence to the analytic one).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
+#include <string>
 #include <vector>
 
 #include "sim_fixture.hpp"
@@ -127,6 +130,70 @@ TEST(Couette, FloatStorage) {
   const Channel r = couette(LBIB_COLLISION_TRT, 1.0, 10, LBIB_PRECISION_FLOAT);
   EXPECT_LT(r.max_abs_err, float_bound(1.0, 10) * r.umax);
   EXPECT_GT(r.max_abs_err, 1e-12 * r.umax);
+}
+
+// Womersley flow between the walls at y = −1/2 and y = H − 1/2, driven by the body
+// force g(t) = g0 cos(ω t) along x. The periodic state is
+//   u(y, t) = Re[ g0/(iω) (1 − cos(k y')/cos(k h)) e^{iωt} ],  k² = −iω/ν,
+// with y' = y − (H − 1)/2 and h = H/2. The force set before step n (from t = n to
+// n + 1) is the force at t = n, and the velocity after the step is compared at
+// t = n + 1. (Set as the force at t = n + 1/2, the error is 16× larger: a phase
+// error of ω/2, second order too under diffusive scaling, so the bound on the
+// H = 16 error below is what catches it.)
+// Returns the largest relative L2 error over 8 phases of the last period, after the
+// start from rest has decayed (to 1e−9).
+double womersley(int64_t H, double tau, int64_t period) {
+  Sim s(1, H, 1);
+  lbib_sim_set_int(s, LBIB_OPT_COLLISION, LBIB_COLLISION_TRT);
+  lbib_sim_set_real(s, LBIB_OPT_TAU, tau);
+  EXPECT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_YMIN, LBIB_BC_WALL, nullptr), LBIB_OK);
+  EXPECT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_YMAX, LBIB_BC_WALL, nullptr), LBIB_OK);
+  const double nu = (tau - 0.5) / 3.0, w = 2.0 * M_PI / double(period), g0 = 1e-5;
+  const std::complex<double> k = std::sqrt(std::complex<double>(0.0, -w / nu));
+  const double h = 0.5 * double(H);
+  std::vector<std::complex<double>> amp(static_cast<size_t>(H));
+  double scale = 0.0;
+  for (int64_t y = 0; y < H; ++y) {
+    const double yc = double(y) - 0.5 * double(H - 1);
+    amp[size_t(y)] = g0 / std::complex<double>(0.0, w) * (1.0 - std::cos(k * yc) / std::cos(k * h));
+    scale = std::max(scale, std::abs(amp[size_t(y)]));
+  }
+  const int64_t settle = (steps_to_converge(nu, H, 1e-9) / period + 1) * period;
+  double worst = 0.0;
+  for (int64_t n = 0; n < settle + period; ++n) {
+    const double body[3] = {g0 * std::cos(w * double(n)), 0.0, 0.0};
+    EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, body), LBIB_OK);
+    EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK) << lbib_last_error();
+    if (n < settle || (n - settle) % (period / 8) != 0) continue;
+    const auto u = s.field(LBIB_FIELD_VELOCITY);
+    const std::complex<double> phase = std::exp(std::complex<double>(0.0, w * double(n + 1)));
+    double sum = 0.0;
+    for (int64_t y = 0; y < H; ++y) {
+      const double e = u[3 * size_t(y)] - std::real(amp[size_t(y)] * phase);
+      sum += e * e + u[3 * size_t(y) + 1] * u[3 * size_t(y) + 1];
+    }
+    worst = std::max(worst, std::sqrt(sum / double(H)) / scale);
+  }
+  return worst;
+}
+
+// Diffusive scaling (the period grows as H², the Womersley number α = h √(ω/ν) = 2.8
+// stays): the error falls with second order in space and time together.
+TEST(Womersley, ConvergesWithSecondOrder) {
+  const int64_t H[3] = {16, 32, 64};
+  double err[3];
+  for (int i = 0; i < 3; ++i) err[i] = womersley(H[i], 0.8, 500 * (H[i] / 16) * (H[i] / 16));
+  for (int i = 0; i < 2; ++i) {
+    const double order = std::log2(err[i] / err[i + 1]);
+    EXPECT_GT(order, 1.8) << "H " << H[i] << " -> " << H[i + 1] << ": errors " << err[i] << ", "
+                          << err[i + 1];
+    EXPECT_LT(order, 2.2) << "H " << H[i] << " -> " << H[i + 1];
+  }
+  // the profile itself, not only the trend: at α = 2.8 the error of H = 16 (8 nodes
+  // per half-width) is a few 1e-4 of the amplitude
+  EXPECT_LT(err[0], 1e-3);
+  for (int i = 0; i < 3; ++i)
+    RecordProperty("rel_err_H" + std::to_string(H[i]), std::to_string(err[i]));
 }
 
 }  // namespace
