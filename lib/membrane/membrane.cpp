@@ -212,7 +212,10 @@ inline double lane_sum(const double* acc) {
 
 // ---- gathers and scatters of xyz triples
 //
-// add_forces is bound by these moves more than by its arithmetic. With AVX-512 (F
+// As scalar code these moves were add_forces' largest cost; in the form below they
+// are not: a layout without any transposes (8 meshes of one cell type, one per
+// vector lane, session 11) was only 7–9 % faster warm and slower in the suspension
+// (docs/performance.md), so the arithmetic bounds the kernel. With AVX-512 (F
 // and VL) a group of 8 triangles loads each corner's (x, y, z) as one 256-bit load
 // with the fourth lane masked off (no read past the array) and transposes them in
 // registers into the SoA rows (vpermt2pd); the scatter transposes back and adds
