@@ -298,6 +298,9 @@ int64_t Fluid<Real>::neighbour(int64_t g, int q) const {
 }
 
 namespace {
+// Rows per block of the step: the kernels of a block run before its links (see row_main).
+constexpr int64_t kRowBlock = 8;
+
 // Rank of q among the 5 links with the same c_x ≠ 0 (its place among a row end's xwall_ slots).
 constexpr std::array<int, Q> x_rank = [] {
   std::array<int, Q> k{};
@@ -844,12 +847,15 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
 
   int64_t first_bad = std::numeric_limits<int64_t>::max();
   int suspect = 0;
-  const int64_t chunk = std::max<int64_t>(1, rows / (16 * int64_t(nthreads)));
+  const int64_t chunk =
+      std::max<int64_t>(1, rows / (16 * int64_t(nthreads) * kRowBlock));  // (in blocks of rows)
   (void)chunk;  // unused without OpenMP
   // Small blocks run serially: a parallel region costs more than it saves there.
 #pragma omp parallel num_threads(nthreads) reduction(min : first_bad) reduction(| : suspect) if (nx * ny * nz >= 16384)
   {
-    std::vector<Real> rho_buf(static_cast<size_t>(nx));
+    // The densities of a block of kRowBlock rows (the links and the x walls' copies
+    // after the block's kernels read them), nx per row.
+    std::vector<Real> rho_blk(static_cast<size_t>(kRowBlock * nx));
     // Rows in blocks of contiguous rows (the x-runs are the unit-stride SIMD loops),
     // handed out dynamically: on a shared machine a static split waits for the
     // thread whose core is busiest; 16 blocks per thread keep that wait short.
@@ -909,7 +915,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       if (right)
         for (int j = 5; j < 10; ++j) A[grow + xw.off[j]] = t[j];
     };
-    auto xwall_out_inner = [&](int64_t r, int64_t grow, bool left, bool right)
+    auto xwall_out_inner = [&](int64_t r, int64_t grow, bool left, bool right, const Real* rho_buf)
         __attribute__((noinline)) {
       Real* t = T + 10 * r;
       int sus = 0;
@@ -929,7 +935,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         A[link_slot(ln, grow, par)] = T[xwall_slot(r, ln.q)];
       }
     };
-    auto xwall_out = [&](int64_t r) __attribute__((noinline)) {
+    auto xwall_out = [&](int64_t r, const Real* rho_buf) __attribute__((noinline)) {
       const int64_t grow = gr.gcell(0, r % ny, r / ny);
       int sus = 0;
       for (int64_t j = xlink_begin_[size_t(r)]; j < xlink_begin_[size_t(r + 1)]; ++j) {
@@ -947,7 +953,16 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // faces, where nothing wraps).
     int64_t off[Q];
     for (int q = 0; q < Q; ++q) off[q] = row_offset(par, q);
-    auto row = [&](int64_t r) {
+    // A row's update in two parts: row_main (its x walls' copies in, its runs through
+    // the kernel) and row_after (its links' bounce-back, its x walls' copies out, the
+    // scan of a bad density), with solid cells the second after the kernels of its
+    // whole block of rows. Each slot either part touches belongs to this row alone
+    // (rows run in any order on the threads), so the order of the parts of
+    // different rows does not matter. Run between the kernels, the links of solids
+    // cost more: a periodic box cut by one solid plane (every row cut once, 10
+    // links a row) steps 5–14 % faster with them after the block, the sphere 0–4 %
+    // (lbib_bench_ab, docs/performance.md).
+    auto row_main = [&](int64_t r, Real* rho_buf) -> int {
       const int64_t y = r % ny, z = r / ny;
       prefetch_row(r + 1);
       Real* p[Q];
@@ -1001,9 +1016,13 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         // ahead continues; after the last run it runs on into the next row)
         const int64_t x0 = runs_[size_t(j)].x0, x1 = runs_[size_t(j)].x1;
         const int64_t gap = j + 1 < je ? runs_[size_t(j + 1)].x0 - x1 : 0;
-        run_cells<C, HasField>(p, x0, x1, gap, frow, bF, k, rho_buf.data(), bad, suspect);
+        run_cells<C, HasField>(p, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect);
       }
       if (wrap_x) ghost_copy(false);
+      return bad;
+    };
+    auto row_after = [&](int64_t r, const Real* rho_buf, int bad) {
+      const int64_t y = r % ny, z = r / ny;
       // Halfway bounce-back on the links into walls and solids: the kernel stored
       // post-collision q of x in the slot the next step does not read; move it (with
       // a moving wall's −2 w ρ (c·u_w)/c_s²) to the one it does.
@@ -1016,7 +1035,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         Real* nat = A + opposite(q) * G + grow + ln.x0;
         const Real* __restrict from = par == 0 ? nat : wall;
         Real* __restrict to = par == 0 ? wall : nat;
-        const Real* __restrict rho = rho_buf.data() + ln.x0;
+        const Real* __restrict rho = rho_buf + ln.x0;
         const int64_t len = ln.x1 - ln.x0;
         if (len == 1) {
           // The common case at walls normal to x and at solids: no loop set-up.
@@ -1035,10 +1054,14 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         suspect |= sus;
       }
       if (!px) {
-        if (inner)
-          xwall_out_inner(r, g0, end0, end1);
+        const int64_t g0 = gr.gcell(0, y, z);
+        const int64_t rb = run_begin_[size_t(r)], re = run_begin_[size_t(r + 1)];
+        const bool end0 = re > rb && runs_[size_t(rb)].x0 == 0,
+                   end1 = re > rb && runs_[size_t(re - 1)].x1 == nx;
+        if (inner_row(y, z))
+          xwall_out_inner(r, g0, end0, end1, rho_buf);
         else
-          xwall_out(r);
+          xwall_out(r, rho_buf);
       }
       if (bad) {
         for (int64_t j = run_begin_[size_t(r)]; j < run_begin_[size_t(r + 1)]; ++j)
@@ -1046,9 +1069,22 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
             if (bad_density(rho_buf[size_t(x)])) first_bad = std::min(first_bad, x + nx * r);
       }
     };
+    // (Only with solid cells: with walls alone the closed box and the lid ran 2–6 %
+    // slower so, lbib_bench_ab.)
+    const bool defer = fluid_cells_ < gr.cells();
+    auto rows_block = [&](int64_t r0, int64_t r1) {
+      if (!defer) {
+        for (int64_t r = r0; r < r1; ++r) row_after(r, rho_blk.data(), row_main(r, rho_blk.data()));
+        return;
+      }
+      int bad[kRowBlock];
+      for (int64_t r = r0; r < r1; ++r) bad[r - r0] = row_main(r, rho_blk.data() + (r - r0) * nx);
+      for (int64_t r = r0; r < r1; ++r) row_after(r, rho_blk.data() + (r - r0) * nx, bad[r - r0]);
+    };
     if (!hook) {
 #pragma omp for schedule(dynamic, chunk)
-      for (int64_t r = 0; r < rows; ++r) row(r);
+      for (int64_t b = 0; b < (rows + kRowBlock - 1) / kRowBlock; ++b)
+        rows_block(b * kRowBlock, std::min(rows, (b + 1) * kRowBlock));
     } else {
       // One slab of planes per thread, stepped in order; plane z − 1 is final once
       // planes z − 2 … z are stepped (each of its slots is written by one neighbour).
@@ -1075,7 +1111,8 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       }
       for (int64_t z = z0; z < z1; ++z) {
         hook->before(z, z0, z1);
-        for (int64_t r = z * ny; r < (z + 1) * ny; ++r) row(r);
+        for (int64_t r = z * ny; r < (z + 1) * ny; r += kRowBlock)
+          rows_block(r, std::min((z + 1) * ny, r + kRowBlock));
         if (z - 1 > z0) hook->plane(z - 1, z0, z1);
         hook->timed(t, nt, z, lap());
       }

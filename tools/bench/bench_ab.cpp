@@ -19,7 +19,8 @@
 //   scenes: box-d, box-f (periodic 128³, double or float populations), walls-d,
 //   walls-f (closed box), lid-d, lid-f (the closed box with its z max face moving at
 //   0.05 along x), sphere-d, sphere-f (periodic box around a solid sphere of
-//   radius 32), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³);
+//   radius 32), plane-d, plane-f (the periodic box with one solid plane x = 64:
+//   every row cut once), susp (the φ2 suspension of lbib_bench_suspension, 96 RBCs in 64³);
 //   all but susp TRT, or MRT with an m after the precision (box-dm, sphere-fm, ...)
 //
 // A check of the tool itself: the same library file copied twice gave ratios
@@ -98,6 +99,19 @@ bool ends_with(const std::string& s, const char* t) {
   return s.size() >= u.size() && s.compare(s.size() - u.size(), u.size(), u) == 0;
 }
 
+// The solid mask of a scene, or an empty one: the sphere of radius 32, or (plane) one
+// solid plane x = N/2 across the periodic box, which cuts every row once at one
+// solid cell: the cost of cut rows and their links without the sphere's volume.
+std::vector<uint8_t> solid_mask(const std::string& scene, int64_t N) {
+  if (scene.rfind("sphere", 0) == 0) return lbib::bench::sphere_mask(N);
+  if (scene.rfind("plane", 0) == 0) {
+    std::vector<uint8_t> m(size_t(N * N * N), 0);
+    for (int64_t r = 0; r < N * N; ++r) m[size_t(r * N + N / 2)] = 1;
+    return m;
+  }
+  return {};
+}
+
 lbib_sim* build(const Api& a, const std::string& scene, int threads) {
   const bool susp = scene == "susp";
   const int64_t N = susp ? 64 : 128;
@@ -110,8 +124,7 @@ lbib_sim* build(const Api& a, const std::string& scene, int threads) {
     ok(a, a.set_int(s, LBIB_OPT_COLLISION, LBIB_COLLISION_MRT), "collision");
   const double body[3] = {1e-6, 0.0, 0.0};
   ok(a, a.set_vec3(s, LBIB_OPT_BODY_FORCE, body), "body force");
-  if (scene.rfind("sphere", 0) == 0) {
-    const std::vector<uint8_t> mask = lbib::bench::sphere_mask(N);
+  if (const std::vector<uint8_t> mask = solid_mask(scene, N); !mask.empty()) {
     ok(a, a.set_solid(s, mask.data(), int64_t(mask.size())), "solid");
   } else if (scene.rfind("walls", 0) == 0 || scene.rfind("lid", 0) == 0) {
     const double u0[3] = {0.0, 0.0, 0.0}, lid[3] = {0.05, 0.0, 0.0};
@@ -228,8 +241,7 @@ int main(int argc, char** argv) {
     double fluid[2];
     for (int v = 0; v < 2; ++v) {
       fluid[v] = 128.0 * 128.0 * 128.0;
-      if (scene[v].rfind("sphere", 0) == 0)
-        for (const uint8_t m : lbib::bench::sphere_mask(128)) fluid[v] -= m;
+      for (const uint8_t m : solid_mask(scene[v], 128)) fluid[v] -= m;
     }
     const double r0 = med[0][1][1] / med[0][0][1], r1 = med[1][1][1] / med[1][0][1];
     std::printf("\nfluid time per fluid cell, B/A: %.3f (A first %.3f, B first %.3f)\n",
