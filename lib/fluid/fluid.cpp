@@ -298,8 +298,9 @@ int64_t Fluid<Real>::neighbour(int64_t g, int q) const {
 }
 
 namespace {
-// Rows per block of the step: the kernels of a block run before its links (see row_main).
-constexpr int64_t kRowBlock = 8;
+// Rows per block of the step with solids: the kernels of a block run before its links
+// (see row_main; 32 rows beat 8 and 16 and equal 64, docs/performance.md).
+constexpr int64_t kRowBlock = 32;
 
 // Rank of q among the 5 links with the same c_x ≠ 0 (its place among a row end's xwall_ slots).
 constexpr std::array<int, Q> x_rank = [] {
