@@ -848,8 +848,10 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
 
   int64_t first_bad = std::numeric_limits<int64_t>::max();
   int suspect = 0;
-  const int64_t chunk =
-      std::max<int64_t>(1, rows / (16 * int64_t(nthreads) * kRowBlock));  // (in blocks of rows)
+  // Rows in blocks of kRowBlock with solid cells (see row_main), one by one without.
+  const bool defer = fluid_cells_ < gr.cells();
+  const int64_t rblk = defer ? kRowBlock : 1, blocks = (rows + rblk - 1) / rblk;
+  const int64_t chunk = std::max<int64_t>(1, blocks / (16 * int64_t(nthreads)));
   (void)chunk;  // unused without OpenMP
   // Small blocks run serially: a parallel region costs more than it saves there.
 #pragma omp parallel num_threads(nthreads) reduction(min : first_bad) reduction(| : suspect) if (nx * ny * nz >= 16384)
@@ -1072,7 +1074,6 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     };
     // (Only with solid cells: with walls alone the closed box and the lid ran 2–6 %
     // slower so, lbib_bench_ab.)
-    const bool defer = fluid_cells_ < gr.cells();
     auto rows_block = [&](int64_t r0, int64_t r1) {
       if (!defer) {
         for (int64_t r = r0; r < r1; ++r) row_after(r, rho_blk.data(), row_main(r, rho_blk.data()));
@@ -1084,8 +1085,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     };
     if (!hook) {
 #pragma omp for schedule(dynamic, chunk)
-      for (int64_t b = 0; b < (rows + kRowBlock - 1) / kRowBlock; ++b)
-        rows_block(b * kRowBlock, std::min(rows, (b + 1) * kRowBlock));
+      for (int64_t b = 0; b < blocks; ++b) rows_block(b * rblk, std::min(rows, (b + 1) * rblk));
     } else {
       // One slab of planes per thread, stepped in order; plane z − 1 is final once
       // planes z − 2 … z are stepped (each of its slots is written by one neighbour).

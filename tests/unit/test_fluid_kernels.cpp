@@ -294,9 +294,12 @@ TEST(FluidKernels, BadDensityIsRefusedBeforeWriting) {
 // (whose x-wall links keep their values apart between steps, copied by the step's
 // table of them: the refused step leaves those too, and the state it keeps is the
 // reference's).
+// With solids (the rows then run in blocks of 32, their links after the block's
+// kernels), the kick goes to the first fluid cell from c on.
 void collapse(const Scene& s, int64_t c) {
   for (int threads : {1, 2}) {
     Pair<double> p(s, 99u);
+    while (!p.opt.is_fluid(c)) ++c;
     for (int a = 0; a < 3; ++a) p.force[size_t(3 * c + a)] = 0.0;
     p.force[size_t(3 * c)] = 40.0;  // a wild kick: outgoing populations go strongly negative
     const Relaxation r = relaxation(Collision::TRT, 0.9);
@@ -325,6 +328,8 @@ TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
   for (int f = 0; f < 6; ++f) box.faces[size_t(f)] = wall();
   box.faces[0] = moving(0, 0.03, 0.01);
   collapse(box, 0 + 8 * (2 + 6 * 2));
+  // 48 rows: one block of 32 and one of 16; the kick in row 41, in the second
+  collapse(Scene{{8, 6, 8}, {}, 0.15, true, "collapse-solids"}, 3 + 8 * (5 + 6 * 6));
 }
 
 }  // namespace

@@ -182,7 +182,7 @@ double womersley(int64_t H, double tau, int64_t period) {
 TEST(Womersley, ConvergesWithSecondOrder) {
   const int64_t H[3] = {16, 32, 64};
   double err[3];
-  for (int i = 0; i < 3; ++i) err[i] = womersley(H[i], 0.8, 500 * (H[i] / 16) * (H[i] / 16));
+  for (int i = 0; i < 3; ++i) err[i] = womersley(H[i], 0.8, 512 * (H[i] / 16) * (H[i] / 16));
   for (int i = 0; i < 2; ++i) {
     const double order = std::log2(err[i] / err[i + 1]);
     EXPECT_GT(order, 1.8) << "H " << H[i] << " -> " << H[i + 1] << ": errors " << err[i] << ", "
