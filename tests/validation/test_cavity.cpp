@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -97,16 +98,24 @@ Cavity cavity(int64_t N) {
 // interpolation between nodes. 1e-2 U holds both at N = 64; at N = 32 the profiles
 // are farther off, but still within 2e-2 U (a wrong wall, lid velocity or viscosity
 // moves them by 0.05–0.2 U).
+// (Under AddressSanitizer N = 32 only, 45 s there: N = 64 takes 3 min more.)
 TEST(LidDrivenCavity, Re100MatchesGhiaGhiaShin) {
-  const Cavity coarse = cavity(32), fine = cavity(64);
-  EXPECT_LT(fine.dev_u, 1e-2);
-  EXPECT_LT(fine.dev_v, 1e-2);
+  const Cavity coarse = cavity(32);
   EXPECT_LT(coarse.dev_u, 2e-2);
   EXPECT_LT(coarse.dev_v, 2e-2);
-  EXPECT_LT(fine.dev_u + fine.dev_v, coarse.dev_u + coarse.dev_v)
-      << "refining moves away from the reference";
   // The two-dimensional flow is the same in every y slice (to round-off).
   EXPECT_LT(coarse.slices, 1e-13);
+  if (lbib_test::kSanitized && !lbib_test::long_validation()) {
+    std::printf(
+        "N = 64 left out under AddressSanitizer: the Release suite runs it, LBIB_LONG_VALIDATION=1 "
+        "runs it here\n");
+    return;
+  }
+  const Cavity fine = cavity(64);
+  EXPECT_LT(fine.dev_u, 1e-2);
+  EXPECT_LT(fine.dev_v, 1e-2);
+  EXPECT_LT(fine.dev_u + fine.dev_v, coarse.dev_u + coarse.dev_v)
+      << "refining moves away from the reference";
   EXPECT_LT(fine.slices, 1e-13);
   RecordProperty("dev_u_N64", std::to_string(fine.dev_u));
   RecordProperty("dev_v_N64", std::to_string(fine.dev_v));

@@ -179,11 +179,13 @@ double womersley(int64_t H, double tau, int64_t period) {
 
 // Diffusive scaling (the period grows as H², the Womersley number α = h √(ω/ν) = 2.8
 // stays): the error falls with second order in space and time together.
+// (Under AddressSanitizer H = 16 and 32 only: H = 64 is 40 s of its 48 there.)
 TEST(Womersley, ConvergesWithSecondOrder) {
   const int64_t H[3] = {16, 32, 64};
-  double err[3];
-  for (int i = 0; i < 3; ++i) err[i] = womersley(H[i], 0.8, 512 * (H[i] / 16) * (H[i] / 16));
-  for (int i = 0; i < 2; ++i) {
+  const int levels = lbib_test::kSanitized && !lbib_test::long_validation() ? 2 : 3;
+  double err[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < levels; ++i) err[i] = womersley(H[i], 0.8, 512 * (H[i] / 16) * (H[i] / 16));
+  for (int i = 0; i + 1 < levels; ++i) {
     const double order = std::log2(err[i] / err[i + 1]);
     EXPECT_GT(order, 1.8) << "H " << H[i] << " -> " << H[i + 1] << ": errors " << err[i] << ", "
                           << err[i + 1];
@@ -192,7 +194,7 @@ TEST(Womersley, ConvergesWithSecondOrder) {
   // the profile itself, not only the trend: at α = 2.8 the error of H = 16 (8 nodes
   // per half-width) is a few 1e-4 of the amplitude
   EXPECT_LT(err[0], 1e-3);
-  for (int i = 0; i < 3; ++i)
+  for (int i = 0; i < levels; ++i)
     RecordProperty("rel_err_H" + std::to_string(H[i]), std::to_string(err[i]));
 }
 
