@@ -332,6 +332,17 @@ int64_t Fluid<Real>::row_offset(int parity, int q) const {
 }
 
 template <class Real>
+int64_t Fluid<Real>::face_row_slot(int q, int64_t y, int64_t z) const {
+  const Grid& gr = grid_;
+  auto wrap = [](int64_t v, int64_t len, bool periodic) {
+    return !periodic ? v : (v < 0 ? v + len : (v >= len ? v - len : v));
+  };
+  return opposite(q) * gr.ghost_cells() +
+         gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
+         cx[q];
+}
+
+template <class Real>
 int64_t Fluid<Real>::link_slot(const Link& ln, int64_t grow, int parity) const {
   const int64_t G = grid_.ghost_cells();
   return parity == 0 ? opposite(ln.q) * G + grow + ln.x0 : ln.q * G + ln.nb0;
@@ -607,10 +618,7 @@ template <class Real>
 void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const double* F, const double f0[3],
                                     double* rho, double* u, const int64_t* spans, int nspans) const {
   const auto& gr = grid_;
-  const int64_t G = gr.ghost_cells(), nx = gr.nx;
-  auto wrap = [](int64_t v, int64_t len, bool periodic) {
-    return !periodic ? v : (v < 0 ? v + len : (v >= len ? v - len : v));
-  };
+  const int64_t nx = gr.nx;
   // Population q of cell x of the row is at p[q][x] (at parity 1 unwrapped along x:
   // the periodic end cells are done apart; walls live in the ghost layer). Set up
   // once per row: with the IBM's marked blocks a row has several spans, and the 19
@@ -621,11 +629,7 @@ void Fluid<Real>::row_moments_spans(int parity, int64_t y, int64_t z, const doub
   if (parity == 0 || inner_row(y, z))
     for (int q = 0; q < Q; ++q) p[q] = f_.data() + row_offset(parity, q) + g0;
   else
-    for (int q = 0; q < Q; ++q)
-      p[q] =
-          f_.data() + opposite(q) * G +
-          gr.gcell(0, wrap(y - cy[q], gr.ny, periodic_[1]), wrap(z - cz[q], gr.nz, periodic_[2])) -
-          cx[q];
+    for (int q = 0; q < Q; ++q) p[q] = f_.data() + face_row_slot(q, y, z);
   const bool ends = periodic_[0] ? parity == 1 : xwall_live_;
   const int64_t r = y + gr.ny * z;
   // An end cell: at parity 1 with x periodic, the row pointers with the wrapped
@@ -965,6 +969,12 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // cost more: a periodic box cut by one solid plane (every row cut once, 10
     // links a row) steps 5–14 % faster with them after the block, the sphere 0–4 %
     // (lbib_bench_ab, docs/performance.md).
+    // Whether row r's end cells (x = 0, x = nx − 1) are fluid, from its runs.
+    auto fluid_ends = [&](int64_t r) {
+      const int64_t rb = run_begin_[size_t(r)], re = run_begin_[size_t(r + 1)];
+      return std::pair<bool, bool>{re > rb && runs_[size_t(rb)].x0 == 0,
+                                   re > rb && runs_[size_t(re - 1)].x1 == nx};
+    };
     auto row_main = [&](int64_t r, Real* rho_buf) -> int {
       const int64_t y = r % ny, z = r / ny;
       prefetch_row(r + 1);
@@ -975,9 +985,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         for (int q = 0; q < Q; ++q) p[q] = A + off[q] + g0;
       } else {
         // Population q of x is in slot (opp q, x − c_q).
-        for (int q = 0; q < Q; ++q)
-          p[q] = A + opposite(q) * G +
-                 gr.gcell(0, wrap(y - cy[q], ny, py), wrap(z - cz[q], nz, pz)) - cx[q];
+        for (int q = 0; q < Q; ++q) p[q] = A + face_row_slot(q, y, z);
       }
       const double* frow = HasField ? force + 3 * nx * r : nullptr;
       int bad = 0;
@@ -989,9 +997,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       // (Whether the end cells are fluid, from the row's runs, which the row reads
       // anyway: a load from the solid mask per row was a tenth of the row's own time.
       // The x walls' copies below use them too.)
-      const int64_t rb = run_begin_[size_t(r)], re = run_begin_[size_t(r + 1)];
-      const bool end0 = re > rb && runs_[size_t(rb)].x0 == 0,
-                 end1 = re > rb && runs_[size_t(re - 1)].x1 == nx;
+      const auto [end0, end1] = fluid_ends(r);
       const bool left = wrap_x && end0, right = wrap_x && end1;
       auto ghost_copy = [&](bool in) {
         for (int q = 0; q < Q; ++q) {
@@ -1057,12 +1063,9 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         suspect |= sus;
       }
       if (!px) {
-        const int64_t g0 = gr.gcell(0, y, z);
-        const int64_t rb = run_begin_[size_t(r)], re = run_begin_[size_t(r + 1)];
-        const bool end0 = re > rb && runs_[size_t(rb)].x0 == 0,
-                   end1 = re > rb && runs_[size_t(re - 1)].x1 == nx;
+        const auto [end0, end1] = fluid_ends(r);
         if (inner_row(y, z))
-          xwall_out_inner(r, g0, end0, end1, rho_buf);
+          xwall_out_inner(r, grow, end0, end1, rho_buf);
         else
           xwall_out(r, rho_buf);
       }
@@ -1112,8 +1115,8 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
       }
       for (int64_t z = z0; z < z1; ++z) {
         hook->before(z, z0, z1);
-        for (int64_t r = z * ny; r < (z + 1) * ny; r += kRowBlock)
-          rows_block(r, std::min((z + 1) * ny, r + kRowBlock));
+        for (int64_t r = z * ny; r < (z + 1) * ny; r += rblk)
+          rows_block(r, std::min((z + 1) * ny, r + rblk));
         if (z - 1 > z0) hook->plane(z - 1, z0, z1);
         hook->timed(t, nt, z, lap());
       }

@@ -254,6 +254,9 @@ class Fluid {
   // cell's padded index, in every row away from the y and z faces (inner_row), where
   // nothing wraps.
   int64_t row_offset(int parity, int q) const;
+  // The same slot for a row at a y or z face at parity 1, where the rows it reads
+  // from wrap (padded index of the row's x = 0 included).
+  int64_t face_row_slot(int q, int64_t y, int64_t z) const;
   bool inner_row(int64_t y, int64_t z) const {
     return y > 0 && y < grid_.ny - 1 && z > 0 && z < grid_.nz - 1;
   }

@@ -328,6 +328,9 @@ TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
   for (int f = 0; f < 6; ++f) box.faces[size_t(f)] = wall();
   box.faces[0] = moving(0, 0.03, 0.01);
   collapse(box, 0 + 8 * (2 + 6 * 2));
+  // and at an edge (a row at the y min face: the x walls' per-link copies; the
+  // collapse reaches the corner cell, which is reported)
+  collapse(box, 0 + 8 * (0 + 6 * 1));
   // 48 rows: one block of 32 and one of 16; the kick in row 41, in the second
   collapse(Scene{{8, 6, 8}, {}, 0.15, true, "collapse-solids"}, 3 + 8 * (5 + 6 * 6));
 }
