@@ -150,6 +150,8 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_MESH_MAX_STRETCH = 26
   integer(c_int32_t), parameter :: LBIB_MESH_MIN_AREA_RATIO = 27
   integer(c_int32_t), parameter :: LBIB_MESH_REFERENCE_SHARERS = 28
+  integer(c_int32_t), parameter :: LBIB_MESH_FRICTION = 29
+  integer(c_int32_t), parameter :: LBIB_MESH_NODE_MASS = 30
 
   ! ---- enum lbib_model -----------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_MODEL_NONE = 0

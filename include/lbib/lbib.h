@@ -222,8 +222,14 @@ enum lbib_mesh_key {
     LBIB_MESH_AREA_DRIFT = 25,   /* get: (A − A0)/A0, A0 = area of the reference shape */
     LBIB_MESH_MAX_STRETCH = 26,  /* get: largest principal stretch of any triangle */
     LBIB_MESH_MIN_AREA_RATIO = 27,/* get: smallest triangle area over its reference area */
-    LBIB_MESH_REFERENCE_SHARERS = 28 /* get: meshes (this one included) that read this mesh's one
+    LBIB_MESH_REFERENCE_SHARERS = 28,/* get: meshes (this one included) that read this mesh's one
                                   copy of the reference data (0 for marker points), see lbib_mesh_set_reference */
+    /* Viscous coupling (seed section 6.4, docs/design.md): the nodes are particles of
+     * mass m with friction Γ against the fluid instead of following it (no slip). */
+    LBIB_MESH_FRICTION = 29,   /* real: friction Γ > 0 of each node (+inf allowed: the default,
+                                  no slip, eq. 6.6). Finite: ẋ = u + (F − m ẍ)/Γ (eq. 6.19 with
+                                  inertia) */
+    LBIB_MESH_NODE_MASS = 30   /* real: mass m >= 0 of each node (default 0, massless) */
 };
 
 enum lbib_model {
@@ -445,7 +451,9 @@ LBIB_API int32_t lbib_mesh_set_int(lbib_sim *sim, int32_t id, int32_t key, int64
 LBIB_API int32_t lbib_mesh_get_int(const lbib_sim *sim, int32_t id, int32_t key, int64_t *out);
 
 /* Sets a real mesh key (moduli, finite and >= 0). A modulus of 0 switches its term
- * off at no cost. Returns LBIB_OK, LBIB_EINVAL. */
+ * off at no cost. LBIB_MESH_FRICTION takes Γ > 0 or +inf, LBIB_MESH_NODE_MASS m >= 0
+ * (finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fluid exactly
+ * as without them. Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_set_real(lbib_sim *sim, int32_t id, int32_t key, double value);
 /* Reads a real mesh key (moduli or observables, see lbib_mesh_key) into *out.
  * Returns LBIB_OK, LBIB_EINVAL. */
@@ -467,7 +475,10 @@ LBIB_API int32_t lbib_mesh_set_positions(lbib_sim *sim, int32_t id, const double
 LBIB_API int32_t lbib_mesh_set_anchors(lbib_sim *sim, int32_t id, const double *xyz, int64_t len);
 
 /* Copies node positions, velocities (of the last step, eq. 6.6) or total node
- * forces of the last step (model + host) into dst [out], len = 3*nverts.
+ * forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
+ * with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
+ * model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
+ * step before (docs/design.md).
  * Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_copy_positions(const lbib_sim *sim, int32_t id, double *dst, int64_t len);
 LBIB_API int32_t lbib_mesh_copy_velocities(const lbib_sim *sim, int32_t id, double *dst, int64_t len);

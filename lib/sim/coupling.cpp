@@ -25,6 +25,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <type_traits>
 
 #include "bit_runs.hpp"
@@ -367,6 +368,26 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
   });
 }
 
+// Viscous coupling (seed section 6.4) in place of eq. 6.12's no slip: on entry vnext
+// holds u(x(t), t+1) interpolated, force the forces spread this step (F_c, the model
+// and host forces, less the reaction of the last update). The nodes' momentum obeys
+// m dv/dt = F_c − Γ (v − u), integrated with the drag implicit:
+//   v(t+1) = (m v(t) + F_c + Γ u) / (m + Γ) = (u + (F_c + m v(t)) / Γ) / (1 + m / Γ),
+// which is stable for any Γ and m (so also for m → 0, eq. 6.19: v = u + F_c/Γ, and
+// Γ → ∞, eq. 6.6: v = u). The fluid received F_c this step; the rest of the drag's
+// reaction, −m (v(t+1) − v(t)), is the momentum the nodes took, and the next step
+// spreads it (`reaction`): total momentum is conserved, one step late.
+void Simulation::viscous_update(Mesh& m) {
+  const double mu = 1.0 / m.friction, mass = m.node_mass, den = 1.0 + mass * mu;
+  const bool inertia = !m.reaction.empty();
+  for (size_t i = 0; i < m.x.size(); ++i) {
+    const double fc = m.force[i] + (inertia ? m.reaction[i] : 0.0);
+    const double vn = (m.vnext[i] + mu * (fc + mass * m.v[i])) / den;
+    if (inertia) m.reaction[i] = mass * (vn - m.v[i]);
+    m.vnext[i] = vn;
+  }
+}
+
 double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads) {
   const int64_t nm = int64_t(list.size());
   double speed2 = 0.0;
@@ -380,6 +401,8 @@ double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& li
         ibm::interpolate_field<decltype(tag)::value>(dom, m.x.data(), m.nodes(), m.order.data(), ucache_.data(),
                                                     m.vnext.data());
       });
+    if (m.node_mass != 0.0 || m.friction != std::numeric_limits<double>::infinity())
+      viscous_update(m);
     // (The step's velocities went to vnext: a step that fails leaves v as it was.)
     std::swap(m.v, m.vnext);
     for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];

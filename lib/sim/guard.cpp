@@ -100,7 +100,8 @@ void Simulation::take_snapshot() {
   parallel_copy(s.force, force_, threads_);
   s.last_body = last_body_;
   s.meshes.clear();
-  for (const auto& [id, m] : meshes_) s.meshes[id] = {m.x, m.v, m.force, m.held_valid ? m.held : std::vector<double>()};
+  for (const auto& [id, m] : meshes_)
+    s.meshes[id] = {m.x, m.v, m.force, m.held_valid ? m.held : std::vector<double>(), m.reaction};
 }
 
 void Simulation::unstable(const std::string& what) {
@@ -110,6 +111,16 @@ void Simulation::unstable(const std::string& what) {
     msg << " (the model forces are held for " << membrane_interval_
         << " steps, LBIB_OPT_MEMBRANE_INTERVAL: a held force lowers the membrane's stability limit; try a smaller"
            " interval)";
+  for (const auto& [id, m] : meshes_)
+    if (m.node_mass > 0.0) {
+      msg << " (mesh " << id << " has nodes of mass " << m.node_mass << " with friction "
+          << m.friction
+          << ": the reaction to their acceleration reaches the fluid one step late, which is"
+             " stable only while the mass stays below about the fluid mass of a stencil,"
+             " rho / sum of delta^2 (1 for phi2 at a lattice node, 8 for phi3, 19 for phi4);"
+             " lighter nodes or less friction are stable)";
+      break;
+    }
   // A snapshot taken before the meshes changed cannot be restored onto them.
   bool restorable = snapshot_ && guard_.rollback && snapshot_->meshes.size() == meshes_.size();
   if (restorable)
@@ -139,6 +150,12 @@ void Simulation::unstable(const std::string& what) {
       // same steps as an uninterrupted one.
       m.held = saved[3];
       m.held_valid = !m.held.empty() && membrane_interval_ > 1;
+      // (A mass set since the copy starts from no reaction, as a new mass does.)
+      m.reaction = saved[4];
+      if (m.node_mass == 0.0)
+        m.reaction.clear();
+      else if (m.reaction.size() != m.x.size())
+        m.reaction.assign(m.x.size(), 0.0);
     }
     msg << "; the simulation was returned to step " << s.step << ", its last good check";
     step_ = s.step;

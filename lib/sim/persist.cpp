@@ -109,6 +109,11 @@ void Simulation::save_checkpoint(const std::string& path) const {
     const double mr[7] = {double(static_cast<int>(m.model)), m.k_tether, mod.ks, mod.kalpha, mod.kb, mod.kv, mod.ka};
     w.add(p + "model", mr, sizeof mr);
     w.add_value(p + "volume0", m.volume0);
+    if (m.node_mass != 0.0 || m.friction != std::numeric_limits<double>::infinity()) {
+      const double vc[2] = {m.friction, m.node_mass};  // viscous coupling
+      w.add(p + "coupling", vc, sizeof vc);
+      add_vec(w, p + "reaction", m.reaction);
+    }
     if (m.membrane) add_vec(w, p + "reference", m.membrane->topology().x);
   }
   w.save(path);
@@ -238,6 +243,15 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     m.model = static_cast<Model>(model);
     m.k_tether = mr[1];
     m.volume0 = r.get_value<double>(p + "volume0");
+    if (r.has(p + "coupling")) {
+      const auto vc = r.get_array<double>(p + "coupling", 2);
+      if (std::isnan(vc[0]) || !(vc[0] > 0.0) || !std::isfinite(vc[1]) || vc[1] < 0.0)
+        bad(p + "coupling");
+      m.friction = vc[0];
+      m.node_mass = vc[1];
+      m.reaction = r.get_array<double>(p + "reaction");
+      if (m.reaction.size() != (m.node_mass == 0.0 ? 0 : nx3)) bad(p + "reaction size");
+    }
     if (!m.tri.empty()) {
       try {
         m.membrane = s.make_membrane(m.tri, r.get_array<double>(p + "reference", nx3));

@@ -387,6 +387,10 @@ void Simulation::step_once() {
         }
         for (size_t i = 0; i < F.size(); ++i) F[i] += m.held[i];
       }
+      // Massive nodes give back to the fluid the momentum their last update took
+      // from it (docs/design.md, viscous coupling).
+      if (!m.reaction.empty())
+        for (size_t i = 0; i < F.size(); ++i) F[i] -= m.reaction[i];
       // Any non-finite force or position, in one branch-free pass (v − v is 0 for
       // every finite v and NaN otherwise; a vectorised OR of compares): the per-node
       // tests in node order, which name the first bad node, run only when it fails.
@@ -696,6 +700,10 @@ void Simulation::set_mesh_model(int32_t id, int64_t model) {
 
 void Simulation::set_mesh_real(int32_t id, int key, double value) {
   Mesh& m = mesh_mut(id);
+  if (key == LBIB_MESH_FRICTION || key == LBIB_MESH_NODE_MASS) {
+    set_mesh_coupling(id, m, key, value);
+    return;
+  }
   if (!std::isfinite(value)) fail(LBIB_EINVAL, "mesh ", id, ": value of key ", key, " must be finite, got ", value);
   switch (key) {
     case LBIB_MESH_K_TETHER:
@@ -728,6 +736,28 @@ void Simulation::set_mesh_real(int32_t id, int key, double value) {
   touch();
 }
 
+// Viscous coupling (seed section 6.4): Γ in (0, +inf], m in [0, inf). Both change
+// how the next steps move the nodes, so a copy of the state taken before is dropped.
+void Simulation::set_mesh_coupling(int32_t id, Mesh& m, int key, double value) {
+  if (key == LBIB_MESH_FRICTION) {
+    if (std::isnan(value) || value <= 0.0)
+      fail(LBIB_EINVAL, "mesh ", id, ": FRICTION must be > 0 (or +inf for no slip), got ", value);
+    host_changed_state();
+    m.friction = value;
+  } else {
+    if (!std::isfinite(value) || value < 0.0)
+      fail(LBIB_EINVAL, "mesh ", id, ": NODE_MASS must be finite and >= 0, got ", value);
+    host_changed_state();
+    m.node_mass = value;
+    // A new mass starts with no reaction owed to the fluid.
+    if (value == 0.0)
+      std::vector<double>().swap(m.reaction);
+    else
+      m.reaction.assign(m.x.size(), 0.0);
+  }
+  touch();
+}
+
 double Simulation::get_mesh_real(int32_t id, int key) const {
   const Mesh& m = mesh(id);
   const int64_t n = m.nodes();
@@ -739,6 +769,10 @@ double Simulation::get_mesh_real(int32_t id, int key) const {
   };
   switch (key) {
     case LBIB_MESH_K_TETHER: return m.k_tether;
+    case LBIB_MESH_FRICTION:
+      return m.friction;
+    case LBIB_MESH_NODE_MASS:
+      return m.node_mass;
     case LBIB_MESH_KS: return mod.ks;
     case LBIB_MESH_KALPHA: return mod.kalpha;
     case LBIB_MESH_KB: return mod.kb;

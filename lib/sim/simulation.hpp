@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -35,6 +36,13 @@ struct Mesh {
   std::vector<int32_t> tri;      // triangles, 3 per triangle (may be empty: marker points)
   Model model = Model::None;
   double k_tether = 0.0;
+  // Viscous coupling (seed section 6.4; docs/design.md): friction Γ of each node
+  // (+inf: no slip, the IBM) and its mass m. With mass, `reaction` holds m (v(t) − v(t−1)),
+  // the momentum the nodes took from the fluid in the last update, which the next
+  // step's spreading gives back (empty when m = 0).
+  double friction = std::numeric_limits<double>::infinity();
+  double node_mass = 0.0;
+  std::vector<double> reaction;
   // Constitutive model of a closed surface (null for marker points). Its moduli
   // are kept whatever the model; they act only under SKALAK / NEO_HOOKEAN.
   std::unique_ptr<membrane::Membrane> membrane;
@@ -139,6 +147,7 @@ class Simulation {
   const std::map<int32_t, Mesh>& meshes() const { return meshes_; }
   void set_mesh_model(int32_t id, int64_t model);
   void set_mesh_real(int32_t id, int key, double value);
+  void set_mesh_coupling(int32_t id, Mesh& m, int key, double value);
   double get_mesh_real(int32_t id, int key) const;
   void set_mesh_forces(int32_t id, const double* f, int64_t len);
   void set_mesh_positions(int32_t id, const double* x, int64_t len);
@@ -218,6 +227,7 @@ class Simulation {
   int64_t fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, double& spread_seconds,
                              double& interp_seconds, double& wait_seconds);
   double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
+  static void viscous_update(Mesh& m);
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;
@@ -266,8 +276,9 @@ class Simulation {
     std::vector<float> pops_f;
     std::vector<double> force;
     std::array<double, 3> last_body{};
-    // x, v, force, and the held model forces (empty unless they stand)
-    std::map<int32_t, std::array<std::vector<double>, 4>> meshes;
+    // x, v, force, the held model forces (empty unless they stand) and the
+    // reaction of massive nodes (empty without mass)
+    std::map<int32_t, std::array<std::vector<double>, 5>> meshes;
   };
   void take_snapshot();
   // The host replaced part of the state: the next step starts a new good state.

@@ -59,6 +59,30 @@ def test_momentum_balance_of_host_forces_on_marker_points():
         np.testing.assert_array_equal(sim.copy("velocity"), u.array)
 
 
+def test_viscous_coupling_keys_by_name_and_momentum():
+    """Friction and node mass by name; fluid + node momentum, less the reaction the
+    nodes still owe the fluid, m (v(t) - v(t-1)), grows by the host forces exactly."""
+    n, nsteps, m = 12, 40, 0.5
+    f = np.array([[2e-4, 1e-4, -5e-5], [-1e-4, 5e-5, 1e-4]])
+    with lbib.Sim((n, n, n), tau=0.8) as sim:
+        mesh = sim.add_mesh([[3.2, 4.5, 6.1], [8.7, 7.3, 2.9]])
+        assert mesh.get("friction") == math.inf and mesh.get("node_mass") == 0.0
+        mesh.set("friction", 1.5)
+        mesh.set("node_mass", m)
+        assert (mesh.get("friction"), mesh.get("node_mass")) == (1.5, m)
+        mesh.set_forces(f)
+        vprev = np.zeros((2, 3))
+        for _ in range(nsteps):
+            vprev = mesh.velocities
+            sim.step()
+        v = mesh.velocities
+        rho, u, frc = sim.copy("density"), sim.copy("velocity"), sim.copy("force")
+        p = (rho[..., None] * u).sum(axis=(0, 1, 2)) - frc.sum(axis=(0, 1, 2)) / 2
+        balance = p + m * v.sum(axis=0) - m * (v - vprev).sum(axis=0)
+        np.testing.assert_allclose(balance, nsteps * f.sum(axis=0), rtol=1e-9)
+        assert np.abs(m * (v - vprev)).max() > 1e-3 * np.abs(f).max()  # the reaction term matters
+
+
 def test_tethered_sphere_holds_the_body_force():
     """Steady state: the tethers hold the sphere against the whole drive, sum(F) = -g V;
     Hasimoto's drag of a cubic array gives a hydrodynamic radius within one spacing."""
@@ -332,6 +356,8 @@ REFUSALS = [
      lbib.InvalidArgumentError, ["triangle 0", "7"]),
     ("xyz not in rows of 3", lambda s, m: s.add_mesh([1.0, 2.0]), lbib.InvalidArgumentError, ["3 values"]),
     ("negative modulus", lambda s, m: m.set("k_tether", -1), lbib.InvalidArgumentError, ["K_TETHER"]),
+    ("zero friction", lambda s, m: m.set("friction", 0.0), lbib.InvalidArgumentError, ["FRICTION"]),
+    ("infinite node mass", lambda s, m: m.set("node_mass", math.inf), lbib.InvalidArgumentError, ["NODE_MASS"]),
     ("elastic model on points", lambda s, m: setattr(m, "model", "skalak"), lbib.InvalidArgumentError,
      ["marker points"]),
     ("unknown mesh key", lambda s, m: m.get(999), lbib.InvalidArgumentError, ["999"]),

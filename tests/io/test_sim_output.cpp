@@ -54,6 +54,10 @@ void build_scene(lbib_sim* s) {
   ASSERT_EQ(lbib_mesh_add(s, tp, 2, nullptr, 0, &tr), LBIB_OK);
   const double tf[6] = {1e-5, 0, 0, 0, -1e-5, 0};
   ASSERT_EQ(lbib_mesh_set_forces(s, tr, tf, 6), LBIB_OK);
+  // The tracers are massive particles with friction (viscous coupling): their
+  // velocities and the reaction they owe the fluid are state too.
+  ASSERT_EQ(lbib_mesh_set_real(s, tr, LBIB_MESH_FRICTION, 2.0), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_set_real(s, tr, LBIB_MESH_NODE_MASS, 0.3), LBIB_OK);
   const double c2[3] = {16.0, 8.0, 8.0};
   int32_t teth;
   ASSERT_EQ(lbib_mesh_add_sphere(s, c2, 2.0, 1, &teth), LBIB_OK);
@@ -76,11 +80,13 @@ std::vector<double> state(lbib_sim* s) {
   for (int32_t id : ids) {
     int64_t nv;
     lbib_mesh_get_size(s, id, &nv, nullptr);
-    std::vector<double> x(static_cast<size_t>(3 * nv)), f(static_cast<size_t>(3 * nv));
+    std::vector<double> x(static_cast<size_t>(3 * nv)), f(static_cast<size_t>(3 * nv)), v(f.size());
     lbib_mesh_copy_positions(s, id, x.data(), 3 * nv);
     lbib_mesh_copy_forces(s, id, f.data(), 3 * nv);
+    lbib_mesh_copy_velocities(s, id, v.data(), 3 * nv);
     out.insert(out.end(), x.begin(), x.end());
     out.insert(out.end(), f.begin(), f.end());
+    out.insert(out.end(), v.begin(), v.end());
   }
   return out;
 }
@@ -107,6 +113,11 @@ TEST(Checkpoint, RestartIsBitIdentical) {
   double ks = 0;
   EXPECT_EQ(lbib_mesh_get_real(resumed, 1, LBIB_MESH_KS, &ks), LBIB_OK);
   EXPECT_EQ(ks, 5e-3);
+  double friction = 0, mass = 0;
+  EXPECT_EQ(lbib_mesh_get_real(resumed, 2, LBIB_MESH_FRICTION, &friction), LBIB_OK);
+  EXPECT_EQ(lbib_mesh_get_real(resumed, 2, LBIB_MESH_NODE_MASS, &mass), LBIB_OK);
+  EXPECT_EQ(friction, 2.0);
+  EXPECT_EQ(mass, 0.3);
   lbib_sim_destroy(resumed);
 }
 

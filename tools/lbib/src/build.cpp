@@ -188,6 +188,12 @@ MeshInfo add_mesh(const Scene& sc, lbib_sim* sim, const MeshSpec& m,
   }
   if (m.model != LBIB_MODEL_NONE)
     check_scene(sc, lbib_mesh_set_int(sim, id, LBIB_MESH_MODEL, m.model), m.key + ".model");
+  if (m.friction)
+    check_scene(sc, lbib_mesh_set_real(sim, id, LBIB_MESH_FRICTION, *m.friction),
+                m.key + ".friction");
+  if (m.node_mass)
+    check_scene(sc, lbib_mesh_set_real(sim, id, LBIB_MESH_NODE_MASS, *m.node_mass),
+                m.key + ".node_mass");
   if (!(mi.bound_radius > 0)) {  // a file of one point, say: check what was added
     check_walls(sc, mi, at);
     for (const auto& other : before) check_overlap(sc, other, mi, at);

@@ -216,6 +216,12 @@ int info_checkpoint(const std::string& path) {
       if (lbib_mesh_get_real(raw, id, key, &v) == LBIB_OK && v != 0)
         std::printf(", %s %s", name, num(v).c_str());
     }
+    double friction = 0, mass = 0;  // viscous coupling, when on
+    if (lbib_mesh_get_real(raw, id, LBIB_MESH_FRICTION, &friction) == LBIB_OK &&
+        std::isfinite(friction))
+      std::printf(", friction %s", num(friction).c_str());
+    if (lbib_mesh_get_real(raw, id, LBIB_MESH_NODE_MASS, &mass) == LBIB_OK && mass != 0)
+      std::printf(", node_mass %s", num(mass).c_str());
     double c[3] = {0, 0, 0};
     lbib_mesh_get_real(raw, id, LBIB_MESH_CENTRE_X, &c[0]);
     lbib_mesh_get_real(raw, id, LBIB_MESH_CENTRE_Y, &c[1]);

@@ -184,6 +184,9 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
         }
         row(ms.key + " " + k, v, f, u);
       }
+      // Viscous coupling: a friction is a force per velocity, a mass a mass.
+      if (ms.friction) row(ms.key + " friction", *ms.friction, rho * dx * dx * dx / dt, "kg/s");
+      if (ms.node_mass) row(ms.key + " node_mass", *ms.node_mass, rho * dx * dx * dx, "kg");
     }
   }
   return o.str();

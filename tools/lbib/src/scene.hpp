@@ -37,6 +37,8 @@ struct MeshSpec {
   int32_t model = 0;  // lbib_model
   std::string model_name = "none";
   std::vector<std::pair<std::string, double>> moduli;  // in file order, e.g. {"ks", 5e-3}
+  // Viscous coupling (LBIB_MESH_FRICTION, LBIB_MESH_NODE_MASS): unset = no slip, massless.
+  std::optional<double> friction, node_mass;
 };
 
 struct Scene {

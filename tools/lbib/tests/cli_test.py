@@ -156,6 +156,14 @@ BAD = [
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'model = "skalak"\nks = -1.0  # <-\n',
      "mesh[1].ks", "refused by the library"),
+    ("zero friction, refused by the library",
+     '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
+     'friction = 0.0  # <-\n',
+     "mesh[1].friction", "FRICTION must be > 0"),
+    ("negative node mass, refused by the library",
+     '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
+     'node_mass = -1  # <-\n',
+     "mesh[1].node_mass", "NODE_MASS must be finite and >= 0"),
     ("modulus the model does not take",
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'model = "tether"\nks = 0.1  # <-\n',
@@ -357,6 +365,13 @@ def test_info():
     check(r.returncode == 0 and "step        20" in r.stdout and "domain      16 x 8 x 16" in r.stdout
           and "162 vertices, 320 triangles, model tether, k_tether 0.05" in r.stdout,
           f"info checkpoint: {r.stdout} {r.stderr}")
+    # Viscous coupling of a scene reaches the library and its checkpoints.
+    visc = write("viscous.toml", SMALL.replace("k_tether = 0.05", "k_tether = 0.05\nfriction = 2.5\nnode_mass = 0.125"))
+    r = lbib("run", visc, "--steps", "6", "--checkpoint-every", "6", "-q", "--out", os.path.join(ARGS.work, "visc"))
+    check(r.returncode == 0, f"run with friction: {r.stderr}")
+    r = lbib("info", os.path.join(ARGS.work, "visc", "small_000006.lbchk"))
+    check(r.returncode == 0 and "k_tether 0.05, friction 2.5, node_mass 0.125" in r.stdout,
+          f"info of a viscous run: {r.stdout} {r.stderr}")
     # The membrane interval of a scene reaches the library and its checkpoints.
     held = write("held.toml", SMALL.replace('stencil = "phi4"',
                                             'stencil = "phi4"\nmembrane_interval = 3\nslab_balance = false'))

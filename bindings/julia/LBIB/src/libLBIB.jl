@@ -124,6 +124,8 @@ const LBIB_MESH_AREA_DRIFT = Int32(25)
 const LBIB_MESH_MAX_STRETCH = Int32(26)
 const LBIB_MESH_MIN_AREA_RATIO = Int32(27)
 const LBIB_MESH_REFERENCE_SHARERS = Int32(28)
+const LBIB_MESH_FRICTION = Int32(29)
+const LBIB_MESH_NODE_MASS = Int32(30)
 
 # enum lbib_model
 const LBIB_MODEL_NONE = Int32(0)
@@ -757,7 +759,9 @@ end
 `int32_t lbib_mesh_set_real(lbib_sim *sim, int32_t id, int32_t key, double value)`
 
 Sets a real mesh key (moduli, finite and >= 0). A modulus of 0 switches its term
-off at no cost. Returns LBIB_OK, LBIB_EINVAL.
+off at no cost. LBIB_MESH_FRICTION takes Γ > 0 or +inf, LBIB_MESH_NODE_MASS m >= 0
+(finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fluid exactly
+as without them. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_set_real(sim, id, key, value)
     p = @inbounds _FPTRS[35]
@@ -830,7 +834,10 @@ end
 `int32_t lbib_mesh_copy_positions(const lbib_sim *sim, int32_t id, double *dst, int64_t len)`
 
 Copies node positions, velocities (of the last step, eq. 6.6) or total node
-forces of the last step (model + host) into dst [out], len = 3*nverts.
+forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
+with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
+model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
+step before (docs/design.md).
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_positions(sim, id, dst, len)
@@ -845,7 +852,10 @@ end
 `int32_t lbib_mesh_copy_velocities(const lbib_sim *sim, int32_t id, double *dst, int64_t len)`
 
 Copies node positions, velocities (of the last step, eq. 6.6) or total node
-forces of the last step (model + host) into dst [out], len = 3*nverts.
+forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
+with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
+model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
+step before (docs/design.md).
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_velocities(sim, id, dst, len)
@@ -860,7 +870,10 @@ end
 `int32_t lbib_mesh_copy_forces(const lbib_sim *sim, int32_t id, double *dst, int64_t len)`
 
 Copies node positions, velocities (of the last step, eq. 6.6) or total node
-forces of the last step (model + host) into dst [out], len = 3*nverts.
+forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
+with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
+model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
+step before (docs/design.md).
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_forces(sim, id, dst, len)
