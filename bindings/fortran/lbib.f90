@@ -70,6 +70,8 @@ module lbib
   integer(c_int32_t), parameter :: LBIB_OPT_GUARD_MAX_STRETCH = 16
   integer(c_int32_t), parameter :: LBIB_OPT_MEMBRANE_INTERVAL = 17
   integer(c_int32_t), parameter :: LBIB_OPT_SLAB_BALANCE = 18
+  integer(c_int32_t), parameter :: LBIB_OPT_TEMPERATURE = 19
+  integer(c_int32_t), parameter :: LBIB_OPT_SEED = 20
 
   ! ---- enum lbib_report ----------------------------------------------------------------
   integer(c_int32_t), parameter :: LBIB_REPORT_MAX_MACH = 100

@@ -120,7 +120,16 @@ enum lbib_option {
      * meshes in its slab, or on a busier core, gets fewer planes (default); 0: the
      * even split. The results are the same bits either way. Not saved in
      * checkpoints (a loaded simulation balances). */
-    LBIB_OPT_SLAB_BALANCE = 18         /* int: 1 = balanced (default), 0 = even split */
+    LBIB_OPT_SLAB_BALANCE = 18,        /* int: 1 = balanced (default), 0 = even split */
+    /* Thermal fluctuations (fluctuating lattice Boltzmann, docs/design.md): kT in
+     * lattice units. Every cell then holds <ρ u_a²> = kT and <δρ²> = 3 kT ρ in
+     * equilibrium, and nodes with a finite LBIB_MESH_FRICTION get the Langevin
+     * force of seed eq. 6.15 (variance 2 kT Γ per component and step). Needs BGK or
+     * TRT (MRT with a temperature: LBIB_ENOTSUP). The random numbers are a function
+     * of (seed, step, cell) alone: the same for any number of threads, and a
+     * checkpoint resumes them. Both saved in checkpoints. */
+    LBIB_OPT_TEMPERATURE = 19,         /* real: kT >= 0 (finite). Default 0: no noise, no cost */
+    LBIB_OPT_SEED = 20                 /* int: seed >= 0 of the thermal noise. Default 0 */
 };
 
 /* Read-only self-report of a simulation, through lbib_sim_get_real. Each is
@@ -226,10 +235,13 @@ enum lbib_mesh_key {
                                   copy of the reference data (0 for marker points), see lbib_mesh_set_reference */
     /* Viscous coupling (seed section 6.4, docs/design.md): the nodes are particles of
      * mass m with friction Γ against the fluid instead of following it (no slip). */
-    LBIB_MESH_FRICTION = 29,   /* real: friction Γ > 0 of each node (+inf allowed: the default,
-                                  no slip, eq. 6.6). Finite: ẋ = u + (F − m ẍ)/Γ (eq. 6.19 with
-                                  inertia) */
-    LBIB_MESH_NODE_MASS = 30   /* real: mass m >= 0 of each node (default 0, massless) */
+    LBIB_MESH_FRICTION = 29,   /* real: friction Γ of each node, 1e-300 <= Γ, +inf allowed (the
+                                  default: no slip, eq. 6.6). Finite: ẋ = u + (F − m ẍ)/Γ
+                                  (eq. 6.19 with inertia) */
+    LBIB_MESH_NODE_MASS = 30   /* real: mass m >= 0 of each node (default 0). With Γ = +inf too a
+                                  mass > 0 takes its momentum from the fluid (one step late: a
+                                  stability limit on m, docs/design.md). lbib_mesh_set_positions
+                                  keeps the nodes' velocities and that momentum */
 };
 
 enum lbib_model {
@@ -451,9 +463,9 @@ LBIB_API int32_t lbib_mesh_set_int(lbib_sim *sim, int32_t id, int32_t key, int64
 LBIB_API int32_t lbib_mesh_get_int(const lbib_sim *sim, int32_t id, int32_t key, int64_t *out);
 
 /* Sets a real mesh key (moduli, finite and >= 0). A modulus of 0 switches its term
- * off at no cost. LBIB_MESH_FRICTION takes Γ > 0 or +inf, LBIB_MESH_NODE_MASS m >= 0
- * (finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fluid exactly
- * as without them. Returns LBIB_OK, LBIB_EINVAL. */
+ * off at no cost. LBIB_MESH_FRICTION takes Γ >= 1e-300 or +inf, LBIB_MESH_NODE_MASS
+ * m >= 0 (finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fluid
+ * exactly as without them. Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_set_real(lbib_sim *sim, int32_t id, int32_t key, double value);
 /* Reads a real mesh key (moduli or observables, see lbib_mesh_key) into *out.
  * Returns LBIB_OK, LBIB_EINVAL. */
@@ -474,12 +486,13 @@ LBIB_API int32_t lbib_mesh_set_positions(lbib_sim *sim, int32_t id, const double
  * Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_set_anchors(lbib_sim *sim, int32_t id, const double *xyz, int64_t len);
 
-/* Copies node positions, velocities (of the last step, eq. 6.6) or total node
- * forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
- * with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
- * model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
- * step before (docs/design.md).
- * Returns LBIB_OK, LBIB_EINVAL. */
+/* Copies node positions, velocities of the last step (eq. 6.6: the fluid's at the
+ * node; with a finite LBIB_MESH_FRICTION the nodes' own) or total node forces of
+ * the last step (model + host) into dst [out], len = 3*nverts. For nodes with mass
+ * (LBIB_MESH_NODE_MASS > 0) the forces are those the last step spread to the fluid:
+ * model + host − m (v_prev − v_prev2), where v_prev is what copy_velocities returned
+ * before that step and v_prev2 the step before (the reaction to the nodes' last
+ * acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_copy_positions(const lbib_sim *sim, int32_t id, double *dst, int64_t len);
 LBIB_API int32_t lbib_mesh_copy_velocities(const lbib_sim *sim, int32_t id, double *dst, int64_t len);
 LBIB_API int32_t lbib_mesh_copy_forces(const lbib_sim *sim, int32_t id, double *dst, int64_t len);

@@ -16,6 +16,7 @@
 #include "fluid/collide.hpp"
 #include "fluid/d3q19.hpp"
 #include "fluid/memory.hpp"
+#include "fluid/noise.hpp"
 #include "fluid/parallel.hpp"
 
 namespace lbib::fluid {
@@ -239,6 +240,108 @@ inline void run_cells(Real* const* p, int64_t x0, int64_t x1, int64_t gap, const
                       const Coeffs<Real>& k, Real* rho_buf, int& bad, int& suspect) {
   run_cells_unpack<C, HasField, Real>(std::make_integer_sequence<int, Q>{}, p, x0, x1, gap, frow, bF, k, rho_buf,
                                       bad, suspect);
+}
+
+// ---- thermal fluctuations -----------------------------------------------------------
+// Fluctuating BGK/TRT (Adhikari et al. 2005; Dünweg, Schiller and Ladd 2007, in the
+// form for two rates): the equilibrium fluctuations of the populations about a fluid
+// at rest are <δf_i δf_j> = μ ρ w_i δ_ij on the non-conserved subspace, μ = kT/c_s²
+// = 3 kT, which gives every cell <ρ u_a²> = kT and <δρ²> = 3 kT ρ. A relaxation by
+// 1 − λ of a mode keeps that variance if it adds noise of variance λ (2 − λ) times
+// it. The modes of one parity relax alike (BGK: all at 1/τ; TRT: even at λ+ = 1/τ,
+// odd at λ−), and the even/odd split is orthogonal in the metric Σ a_i b_i / w_i in
+// which the projection onto density and momentum is too. So: 19 independent unit
+// numbers g_i, η_i = √w_i g_i, minus their density and momentum
+// (η_i − w_i (Σ η + 3 c_i · Σ c η): exactly none of either), and noise_i =
+// √(μ λ+(2 − λ+)) η+_i + √(μ λ−(2 − λ−)) η−_i with η± the pair's even and odd parts;
+// the cell adds √ρ times that after its collision. The g_i are uniform on
+// [−√3, √3) (variance 1; the variance is all the fluctuation-dissipation balance
+// needs): noise::unit_pair at the counter (step · cells + cell) · 10 + i/2 of the
+// seed's fluid stream, a function of (seed, step, cell, i) alone.
+struct ThermalRow {
+  uint64_t start = 0;  // the seed's point of the sequence
+  uint64_t step = 0, cells = 0;
+  double ap = 0.0, am = 0.0;  // √(μ λ(2 − λ)) for the even and the odd modes
+};
+
+inline ThermalRow thermal_row(const Relaxation& r, uint64_t cells) {
+  ThermalRow t;
+  const double lp = 1.0 / r.tau, lm = r.collision == Collision::TRT ? kernel::trt_odd_rate(r) : lp;
+  const double mu = 3.0 * r.kT;
+  t.ap = std::sqrt(mu * lp * (2.0 - lp));
+  t.am = std::sqrt(mu * lm * (2.0 - lm));
+  t.start = noise::stream_start(r.seed, noise::kFluidStream);
+  t.step = r.noise_step;
+  t.cells = cells;
+  return t;
+}
+
+// The noise per unit density of cells [cell0, cell0 + n) of one row into
+// out[q * stride + x], x in [0, n). Both loops run along the row (vectorised: the
+// numbers as 64-bit integer lanes, then the cells' projection on 19 streams).
+template <class Real>
+void thermal_noise_row(const ThermalRow& t, uint64_t cell0, int64_t n, Real* __restrict out,
+                       int64_t stride) {
+  // 10 outputs per cell, two numbers each (the last one's second unused).
+  constexpr int H = (Q + 1) / 2;
+  const uint64_t base = (t.step * t.cells + cell0) * uint64_t(H);
+  unroll<H>([&](auto Hc) {
+    constexpr int h = decltype(Hc)::value, q0 = 2 * h, q1 = 2 * h + 1;
+    const double s0 = std::sqrt(w[q0]), s1 = q1 < Q ? std::sqrt(w[q1 < Q ? q1 : 0]) : 0.0;
+    Real* __restrict o0 = out + q0 * stride;
+    Real* __restrict o1 = out + (q1 < Q ? q1 : Q) * stride;  // (row Q: scratch past the 19)
+#pragma GCC ivdep
+    for (int64_t x = 0; x < n; ++x) {
+      double a, b;
+      noise::unit_pair(t.start, base + uint64_t(x) * uint64_t(H) + h, a, b);
+      o0[x] = Real(s0 * a);
+      o1[x] = Real(s1 * b);
+    }
+  });
+  const Real ap = Real(t.ap), am = Real(t.am);
+#pragma GCC ivdep
+  for (int64_t x = 0; x < n; ++x) {
+    Real e[Q];
+    unroll<Q>([&](auto Qc) { e[decltype(Qc)::value] = out[decltype(Qc)::value * stride + x]; });
+    Real rn = Real(0), j0 = Real(0), j1 = Real(0), j2 = Real(0);
+    unroll<Q>([&](auto Qc) {
+      constexpr int q = decltype(Qc)::value;
+      rn += e[q];
+      j0 += Real(cx[q]) * e[q];
+      j1 += Real(cy[q]) * e[q];
+      j2 += Real(cz[q]) * e[q];
+    });
+    // (exactly no density and momentum left: Σ w = 1, Σ w c = 0, Σ w c c = 1/3)
+    unroll<Q>([&](auto Qc) {
+      constexpr int q = decltype(Qc)::value;
+      e[q] -= Real(w[q]) * (rn + Real(3) * kernel::cdot<q>(j0, j1, j2));
+    });
+    out[x] = ap * e[0];
+    unroll<Q / 2>([&](auto Pc) {
+      constexpr int a = 2 * decltype(Pc)::value + 1;
+      const Real ev = Real(0.5) * (e[a] + e[a + 1]), od = Real(0.5) * (e[a] - e[a + 1]);
+      out[a * stride + x] = ap * ev + am * od;
+      out[(a + 1) * stride + x] = ap * ev - am * od;
+    });
+  }
+}
+
+// Adds the noise to the post-collision populations of the run [x0, x1) that the
+// kernel has stored (slot p[q] + x holds population opposite(q) of cell x), √ρ times
+// it with ρ the cell's density (rho). Row Q of `noise` is scratch for the √ρ.
+// (Apart from the kernel: inside it, the 19 extra loads kept GCC from vectorising
+// the cell loop.)
+template <class Real>
+void add_thermal_noise(Real* const* p, int64_t x0, int64_t x1, const Real* __restrict rho,
+                       Real* noise, int64_t stride) {
+  Real* __restrict sr = noise + Q * stride;
+  for (int64_t x = x0; x < x1; ++x) sr[x] = std::sqrt(rho[x]);
+  for (int q = 0; q < Q; ++q) {
+    Real* __restrict d = p[q];
+    const Real* __restrict nz = noise + opposite(q) * stride;
+#pragma GCC ivdep
+    for (int64_t x = x0; x < x1; ++x) d[x] += sr[x] * nz[x];
+  }
 }
 
 }  // namespace
@@ -803,12 +906,18 @@ int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const do
   int64_t bad = -1;
   bool sus;
   const bool mrt = relax.collision == Collision::MRT;
-  if (force != nullptr)
-    sus = mrt ? step_impl<Collision::MRT, true>(relax, force, body, threads, hook, bad)
-              : step_impl<Collision::TRT, true>(relax, force, body, threads, hook, bad);
+  // (Thermal noise is for BGK and TRT; the simulation refuses MRT with a temperature.)
+  assert(!(mrt && relax.kT > 0.0));
+  if (relax.kT > 0.0 && !mrt)
+    sus = force != nullptr
+              ? step_impl<Collision::TRT, true, true>(relax, force, body, threads, hook, bad)
+              : step_impl<Collision::TRT, false, true>(relax, force, body, threads, hook, bad);
+  else if (force != nullptr)
+    sus = mrt ? step_impl<Collision::MRT, true, false>(relax, force, body, threads, hook, bad)
+              : step_impl<Collision::TRT, true, false>(relax, force, body, threads, hook, bad);
   else
-    sus = mrt ? step_impl<Collision::MRT, false>(relax, force, body, threads, hook, bad)
-              : step_impl<Collision::TRT, false>(relax, force, body, threads, hook, bad);
+    sus = mrt ? step_impl<Collision::MRT, false, false>(relax, force, body, threads, hook, bad)
+              : step_impl<Collision::TRT, false, false>(relax, force, body, threads, hook, bad);
   parity_ ^= 1;
   suspect_ = sus;
   // A bad density here escaped the bounds of the last step (it cannot unless the
@@ -817,13 +926,15 @@ int64_t Fluid<Real>::step(const Relaxation& relax, const double* force, const do
 }
 
 template <class Real>
-template <Collision C, bool HasField>
-bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const double body[3], int threads,
-                            PlaneHook* hook, int64_t& bad_cell) {
+template <Collision C, bool HasField, bool Thermal>
+bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const double body[3],
+                            int threads, PlaneHook* hook, int64_t& bad_cell) {
   const auto& gr = grid_;
   const int64_t G = gr.ghost_cells();
   const int64_t nx = gr.nx, ny = gr.ny, nz = gr.nz, rows = ny * nz;
   const Coeffs<Real> k = kernel::coeffs<Real>(relax);
+  const ThermalRow trow = Thermal ? thermal_row(relax, uint64_t(gr.cells())) : ThermalRow{};
+  (void)trow;
   Real* const A = f_.data();
   Real* const T = xwall_.data();  // the x walls' values (xwall_live_: step() makes sure)
   const Real bF[3] = {Real(body[0]), Real(body[1]), Real(body[2])};
@@ -863,6 +974,11 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // The densities of a block of kRowBlock rows (the links and the x walls' copies
     // after the block's kernels read them), nx per row.
     std::vector<Real> rho_blk(static_cast<size_t>(kRowBlock * nx));
+    // Thermal: the noise of the row in progress, Q rows of nstride (a masked tail
+    // line reads up to a line past the row's end).
+    constexpr int64_t VL = 64 / int64_t(sizeof(Real));
+    const int64_t nstride = Thermal ? (nx + 2 * VL) / VL * VL : 0;
+    std::vector<Real> noise(static_cast<size_t>(Thermal ? (Q + 1) * nstride : 0), Real(0));
     // Rows in blocks of contiguous rows (the x-runs are the unit-stride SIMD loops),
     // handed out dynamically: on a shared machine a static split waits for the
     // thread whose core is busiest; 16 blocks per thread keep that wait short.
@@ -988,6 +1104,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         for (int q = 0; q < Q; ++q) p[q] = A + face_row_slot(q, y, z);
       }
       const double* frow = HasField ? force + 3 * nx * r : nullptr;
+      if constexpr (Thermal) thermal_noise_row(trow, uint64_t(nx * r), nx, noise.data(), nstride);
       int bad = 0;
       // At parity 1 the periodic x neighbours of the row's end cells wrap. Rather than
       // running those cells alone (a scalar pass of the loop), their wrapped slots are
@@ -1026,6 +1143,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         const int64_t x0 = runs_[size_t(j)].x0, x1 = runs_[size_t(j)].x1;
         const int64_t gap = j + 1 < je ? runs_[size_t(j + 1)].x0 - x1 : 0;
         run_cells<C, HasField>(p, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect);
+        if constexpr (Thermal) add_thermal_noise(p, x0, x1, rho_buf, noise.data(), nstride);
       }
       if (wrap_x) ghost_copy(false);
       return bad;

@@ -88,6 +88,13 @@ struct Relaxation {
   double tau = 1.0;           // relaxation time of the shear (even, viscous) moments
   double magic = 3.0 / 16.0;  // TRT Λ = (τ+ − 1/2)(τ− − 1/2)
   MrtRates mrt;               // used by Collision::MRT only
+  // Thermal fluctuations (BGK and TRT only; fluid.cpp, thermal_noise_row): kT in
+  // lattice units (0: none, the deterministic step), the seed of the random
+  // numbers and the number of the step about to be taken (they are a function of
+  // seed, step, cell and direction alone: the same for any thread count or split).
+  double kT = 0.0;
+  uint64_t seed = 0;
+  uint64_t noise_step = 0;
 };
 
 // Kinematic viscosity of the lattice fluid for a relaxation time τ.
@@ -229,9 +236,9 @@ class Fluid {
 
  private:
   void rebuild_flags();
-  template <Collision C, bool HasField>
-  bool step_impl(const Relaxation& relax, const double* force, const double body[3], int threads, PlaneHook* hook,
-                 int64_t& bad);
+  template <Collision C, bool HasField, bool Thermal>
+  bool step_impl(const Relaxation& relax, const double* force, const double body[3], int threads,
+                 PlaneHook* hook, int64_t& bad);
   void row_moments_at(int parity, int64_t y, int64_t z, const double* F, const double f0[3], double* rho, double* u,
                       int64_t x_lo, int64_t x_hi) const;
   // spans: nspans pairs [lo, hi) of cells of the row.

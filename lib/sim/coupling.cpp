@@ -30,6 +30,7 @@
 
 #include "bit_runs.hpp"
 #include "fluid/memory.hpp"
+#include "fluid/noise.hpp"
 #include "fluid/parallel.hpp"
 #include "sim/simulation.hpp"
 
@@ -369,23 +370,37 @@ int64_t Simulation::fluid_step_coupled(const ibm::Domain& dom, const MeshList& l
 }
 
 // Viscous coupling (seed section 6.4) in place of eq. 6.12's no slip: on entry vnext
-// holds u(x(t), t+1) interpolated, force the forces spread this step (F_c, the model
-// and host forces, less the reaction of the last update). The nodes' momentum obeys
-// m dv/dt = F_c − Γ (v − u), integrated with the drag implicit:
-//   v(t+1) = (m v(t) + F_c + Γ u) / (m + Γ) = (u + (F_c + m v(t)) / Γ) / (1 + m / Γ),
-// which is stable for any Γ and m (so also for m → 0, eq. 6.19: v = u + F_c/Γ, and
-// Γ → ∞, eq. 6.6: v = u). The fluid received F_c this step; the rest of the drag's
-// reaction, −m (v(t+1) − v(t)), is the momentum the nodes took, and the next step
-// spreads it (`reaction`): total momentum is conserved, one step late.
-void Simulation::viscous_update(Mesh& m) {
+// holds u(x(t), t+1) interpolated, force the forces spread this step, F_c − R: the
+// model and host forces F_c less the reaction R of the last update (so F_c is
+// force + R, to a rounding of the larger of the two). The nodes' momentum obeys
+// m dv/dt = F_c + F_f − Γ (v − u) (eq. 6.15; F_f the Langevin force of a temperature,
+// variance 2 kT Γ per component and step), integrated with the drag implicit:
+//   v(t+1) = (m v(t) + F_c + F_f + Γ u) / (m + Γ) = (u + (F_c + F_f + m v(t)) / Γ) / (1 + m / Γ),
+// which is stable for any Γ and m (so also for m → 0, eq. 6.19: v = u + (F_c + F_f)/Γ,
+// and Γ → ∞, eq. 6.6: v = u). The fluid received F_c this step; the rest of the
+// reaction to drag and noise, −m (v(t+1) − v(t)), is the momentum the nodes took,
+// and the next step spreads it (`reaction`): total momentum is conserved, one step
+// late (the noise too: eq. 6.16 spreads −(F_d + F_f) = F_c − m dv/dt).
+void Simulation::viscous_update(int32_t id, Mesh& m) const {
   const double mu = 1.0 / m.friction, mass = m.node_mass, den = 1.0 + mass * mu;
   const bool inertia = !m.reaction.empty();
+  const bool thermal = relax_.kT > 0.0 && mu > 0.0;
+  // F_f: the seed's node stream, one sub-stream per mesh, counter (step · nodes + node) · 3 + a.
+  const uint64_t start = thermal
+                             ? fluid::noise::stream_start(
+                                   relax_.seed, fluid::noise::kNodeStream ^ uint64_t(uint32_t(id)))
+                             : 0;
+  const double amp = thermal ? std::sqrt(2.0 * relax_.kT * m.friction) : 0.0;
+  const uint64_t c0 = relax_.noise_step * uint64_t(m.x.size());
   for (size_t i = 0; i < m.x.size(); ++i) {
-    const double fc = m.force[i] + (inertia ? m.reaction[i] : 0.0);
+    double fc = m.force[i] + (inertia ? m.reaction[i] : 0.0);
+    if (thermal) fc += amp * fluid::noise::unit(start, c0 + i);
     const double vn = (m.vnext[i] + mu * (fc + mass * m.v[i])) / den;
     if (inertia) m.reaction[i] = mass * (vn - m.v[i]);
     m.vnext[i] = vn;
   }
+  // A mass set back to 0: the reaction it owed was spread this step, and none is left.
+  if (inertia && mass == 0.0) std::vector<double>().swap(m.reaction);
 }
 
 double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads) {
@@ -401,8 +416,7 @@ double Simulation::interpolate_meshes(const ibm::Domain& dom, const MeshList& li
         ibm::interpolate_field<decltype(tag)::value>(dom, m.x.data(), m.nodes(), m.order.data(), ucache_.data(),
                                                     m.vnext.data());
       });
-    if (m.node_mass != 0.0 || m.friction != std::numeric_limits<double>::infinity())
-      viscous_update(m);
+    if (m.viscous()) viscous_update(list[size_t(k)].first, m);
     // (The step's velocities went to vnext: a step that fails leaves v as it was.)
     std::swap(m.v, m.vnext);
     for (size_t i = 0; i < m.x.size(); ++i) m.x[i] += m.v[i];

@@ -150,12 +150,8 @@ void Simulation::unstable(const std::string& what) {
       // same steps as an uninterrupted one.
       m.held = saved[3];
       m.held_valid = !m.held.empty() && membrane_interval_ > 1;
-      // (A mass set since the copy starts from no reaction, as a new mass does.)
+      // (A change of mass or friction drops the copy: host_changed_state.)
       m.reaction = saved[4];
-      if (m.node_mass == 0.0)
-        m.reaction.clear();
-      else if (m.reaction.size() != m.x.size())
-        m.reaction.assign(m.x.size(), 0.0);
     }
     msg << "; the simulation was returned to step " << s.step << ", its last good check";
     step_ = s.step;

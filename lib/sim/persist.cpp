@@ -67,6 +67,10 @@ void Simulation::save_checkpoint(const std::string& path) const {
   const int64_t ints[7] = {int64_t(relax_.collision), int64_t(stencil_), threads_, single_precision() ? 1 : 0,
                            vtk_float64_ ? 1 : 0, vtk_compress_ ? 1 : 0, next_mesh_id_};
   w.add("options.int", ints, sizeof ints);
+  if (relax_.kT > 0.0 || relax_.seed != 0) {  // thermal fluctuations
+    w.add_value("thermal.kT", relax_.kT);
+    w.add_value("thermal.seed", int64_t(relax_.seed));
+  }
   w.add("last_body", last_body_.data(), sizeof(double) * 3);
   const double guard[9] = {double(guard_.interval), guard_.rollback ? 1.0 : 0.0, guard_.max_mach, guard_.density_min,
                            guard_.density_max, guard_.max_node_speed, guard_.max_stretch, mass0_,
@@ -109,7 +113,7 @@ void Simulation::save_checkpoint(const std::string& path) const {
     const double mr[7] = {double(static_cast<int>(m.model)), m.k_tether, mod.ks, mod.kalpha, mod.kb, mod.kv, mod.ka};
     w.add(p + "model", mr, sizeof mr);
     w.add_value(p + "volume0", m.volume0);
-    if (m.node_mass != 0.0 || m.friction != std::numeric_limits<double>::infinity()) {
+    if (m.viscous()) {
       const double vc[2] = {m.friction, m.node_mass};  // viscous coupling
       w.add(p + "coupling", vc, sizeof vc);
       add_vec(w, p + "reaction", m.reaction);
@@ -136,6 +140,10 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     s.set_stencil(static_cast<ibm::Stencil>(ints[1]));
     s.set_threads(ints[2]);
     s.set_precision(ints[3]);
+    if (r.has("thermal.kT")) {
+      s.set_temperature(r.get_value<double>("thermal.kT"));
+      s.set_seed(r.get_value<int64_t>("thermal.seed"));
+    }
   } catch (const Error& e) {
     bad(e.what());
   }
@@ -245,12 +253,14 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     m.volume0 = r.get_value<double>(p + "volume0");
     if (r.has(p + "coupling")) {
       const auto vc = r.get_array<double>(p + "coupling", 2);
-      if (std::isnan(vc[0]) || !(vc[0] > 0.0) || !std::isfinite(vc[1]) || vc[1] < 0.0)
-        bad(p + "coupling");
+      if (!(vc[0] >= kMinFriction) || !std::isfinite(vc[1]) || vc[1] < 0.0) bad(p + "coupling");
       m.friction = vc[0];
       m.node_mass = vc[1];
       m.reaction = r.get_array<double>(p + "reaction");
-      if (m.reaction.size() != (m.node_mass == 0.0 ? 0 : nx3)) bad(p + "reaction size");
+      if (!m.reaction.empty() && m.reaction.size() != nx3) bad(p + "reaction size");
+      if (m.node_mass != 0.0 && m.reaction.empty()) bad(p + "reaction size");
+      for (double v : m.reaction)
+        if (!std::isfinite(v)) bad(p + "reaction");
     }
     if (!m.tri.empty()) {
       try {

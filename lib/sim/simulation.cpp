@@ -65,7 +65,30 @@ void Simulation::set_tau(double tau) {
 void Simulation::set_collision(fluid::Collision c) {
   const int v = static_cast<int>(c);
   if (v < 0 || v > 2) fail(LBIB_EINVAL, "collision must be BGK (0), TRT (1) or MRT (2), got ", v);
+  if (c == fluid::Collision::MRT && relax_.kT > 0.0)
+    fail(LBIB_ENOTSUP, "MRT with thermal fluctuations is not supported (LBIB_OPT_TEMPERATURE is ",
+         relax_.kT,
+         "): the noise needs BGK or TRT, whose modes relax alike within each parity "
+         "(docs/design.md)");
   relax_.collision = c;
+  touch();
+}
+
+void Simulation::set_temperature(double kT) {
+  if (!std::isfinite(kT) || kT < 0.0)
+    fail(LBIB_EINVAL, "LBIB_OPT_TEMPERATURE must be finite and >= 0, got ", kT);
+  if (kT > 0.0 && relax_.collision == fluid::Collision::MRT)
+    fail(LBIB_ENOTSUP,
+         "thermal fluctuations with MRT are not supported: the noise needs BGK or TRT, whose modes "
+         "relax alike "
+         "within each parity (docs/design.md); set LBIB_OPT_COLLISION first");
+  relax_.kT = kT;
+  touch();
+}
+
+void Simulation::set_seed(int64_t seed) {
+  if (seed < 0) fail(LBIB_EINVAL, "LBIB_OPT_SEED must be >= 0, got ", seed);
+  relax_.seed = uint64_t(seed);
   touch();
 }
 
@@ -430,6 +453,7 @@ void Simulation::step_once() {
   //       with Guo forcing, streaming, boundaries. With meshes, spreading and most of
   //       the interpolation happen inside the fluid step, plane by plane.
   if (active && nm == 0) refresh_static_force();
+  relax_.noise_step = uint64_t(step_);  // (the thermal noise is a function of the step)
   lap(2);
   double spread_seconds = 0.0, interp_seconds = 0.0, wait_seconds = 0.0;
   const int64_t bad_cell =
@@ -450,8 +474,9 @@ void Simulation::step_once() {
   time_[2] += spread_seconds;
   time_[4] += interp_seconds;
   time_[6] += wait_seconds;
-  // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6), explicit
-  //       Euler (eq. 6.12): the meshes not gathered during the fluid step.
+  // 4.–6. Node velocities from u(t+1) with the half-force shift (eq. 6.6; the
+  //       meshes not gathered during the fluid step), explicit Euler (eq. 6.12), or
+  //       for a finite friction or a mass the viscous coupling's update.
   const double speed2 = nm > 0 ? interpolate_meshes(dom, list, nthreads) : 0.0;
   max_node_speed_ = std::sqrt(speed2);
   ++step_;
@@ -740,20 +765,20 @@ void Simulation::set_mesh_real(int32_t id, int key, double value) {
 // how the next steps move the nodes, so a copy of the state taken before is dropped.
 void Simulation::set_mesh_coupling(int32_t id, Mesh& m, int key, double value) {
   if (key == LBIB_MESH_FRICTION) {
-    if (std::isnan(value) || value <= 0.0)
-      fail(LBIB_EINVAL, "mesh ", id, ": FRICTION must be > 0 (or +inf for no slip), got ", value);
+    // (Below 1e-300 the mobility 1/Γ would overflow.)
+    if (!(value >= kMinFriction))
+      fail(LBIB_EINVAL, "mesh ", id,
+           ": FRICTION must be > 0 (at least 1e-300; +inf for no slip), got ", value);
     host_changed_state();
     m.friction = value;
   } else {
     if (!std::isfinite(value) || value < 0.0)
       fail(LBIB_EINVAL, "mesh ", id, ": NODE_MASS must be finite and >= 0, got ", value);
     host_changed_state();
+    // Nodes that had no mass owe the fluid nothing; a changed mass keeps what its
+    // nodes owe (and a mass set to 0 gives it back in the next step: Mesh::viscous).
+    if (value != 0.0 && m.reaction.empty()) m.reaction.assign(m.x.size(), 0.0);
     m.node_mass = value;
-    // A new mass starts with no reaction owed to the fluid.
-    if (value == 0.0)
-      std::vector<double>().swap(m.reaction);
-    else
-      m.reaction.assign(m.x.size(), 0.0);
   }
   touch();
 }

@@ -25,6 +25,9 @@ namespace lbib::sim {
 enum class Model : int { None = 0, Tether = 1, Skalak = 2, NeoHookean = 3 };
 
 // One immersed mesh: Lagrangian nodes, their forces and velocities.
+// Smallest LBIB_MESH_FRICTION (its inverse, the mobility, stays finite).
+inline constexpr double kMinFriction = 1e-300;
+
 struct Mesh {
   std::vector<double> x;         // positions, 3 per node (continuous: never wrapped)
   std::vector<double> v;         // node velocities of the last step (eq. 6.6)
@@ -57,6 +60,12 @@ struct Mesh {
   bool held_valid = false;
 
   int64_t nodes() const { return static_cast<int64_t>(x.size() / 3); }
+  // Does the viscous coupling's update run (a friction, a mass, or a reaction still
+  // owed to the fluid by a mass set back to 0)?
+  bool viscous() const {
+    return node_mass != 0.0 || friction != std::numeric_limits<double>::infinity() ||
+           !reaction.empty();
+  }
   int64_t triangles() const { return static_cast<int64_t>(tri.size() / 3); }
 };
 
@@ -115,6 +124,8 @@ class Simulation {
   int64_t slab_steps() const { return slab_balance_.steps(); }  // steps on the split, timed (tests)
   void fix_slabs(std::vector<int64_t> cuts) { slab_balance_.fix(std::move(cuts)); }
   const fluid::Relaxation& relaxation() const { return relax_; }
+  void set_temperature(double kT);
+  void set_seed(int64_t seed);
   const std::array<double, 3>& body_force() const { return body_; }
   int threads() const { return threads_; }
   bool single_precision() const { return fluid_f_ != nullptr; }
@@ -227,7 +238,7 @@ class Simulation {
   int64_t fluid_step_coupled(const ibm::Domain& dom, const MeshList& list, int nthreads, double& spread_seconds,
                              double& interp_seconds, double& wait_seconds);
   double interpolate_meshes(const ibm::Domain& dom, const MeshList& list, int nthreads);
-  static void viscous_update(Mesh& m);
+  void viscous_update(int32_t id, Mesh& m) const;
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;

@@ -83,6 +83,19 @@ def test_viscous_coupling_keys_by_name_and_momentum():
         assert np.abs(m * (v - vprev)).max() > 1e-3 * np.abs(f).max()  # the reaction term matters
 
 
+def test_temperature_by_name_and_mrt_refused():
+    """kT and seed by name; a fluctuating fluid moves; MRT with noise is NotSupportedError."""
+    with lbib.Sim((8, 8, 8), temperature=1e-5, seed=5) as sim:
+        assert sim.get_option("temperature") == 1e-5 and sim.get_option("seed") == 5
+        sim.step(20)
+        assert np.abs(sim.copy("velocity")).max() > 1e-4
+        gen = sim.generation
+        with pytest.raises(lbib.NotSupportedError) as e:
+            sim.set_option("collision", "mrt")
+        assert "MRT" in str(e.value) and sim.generation == gen
+        assert sim.get_option("collision") == lbib.LBIB_COLLISION_TRT
+
+
 def test_tethered_sphere_holds_the_body_force():
     """Steady state: the tethers hold the sphere against the whole drive, sum(F) = -g V;
     Hasimoto's drag of a cubic array gives a hydrodynamic radius within one spacing."""
@@ -357,6 +370,8 @@ REFUSALS = [
     ("xyz not in rows of 3", lambda s, m: s.add_mesh([1.0, 2.0]), lbib.InvalidArgumentError, ["3 values"]),
     ("negative modulus", lambda s, m: m.set("k_tether", -1), lbib.InvalidArgumentError, ["K_TETHER"]),
     ("zero friction", lambda s, m: m.set("friction", 0.0), lbib.InvalidArgumentError, ["FRICTION"]),
+    ("negative temperature", lambda s, m: s.set_option("temperature", -1e-5), lbib.InvalidArgumentError,
+     ["TEMPERATURE"]),
     ("infinite node mass", lambda s, m: m.set("node_mass", math.inf), lbib.InvalidArgumentError, ["NODE_MASS"]),
     ("elastic model on points", lambda s, m: setattr(m, "model", "skalak"), lbib.InvalidArgumentError,
      ["marker points"]),

@@ -65,6 +65,10 @@ void build_scene(lbib_sim* s) {
   ASSERT_EQ(lbib_mesh_set_real(s, teth, LBIB_MESH_K_TETHER, 0.05), LBIB_OK);
   const double g[3] = {1e-6, 0, 0};
   ASSERT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, g), LBIB_OK);
+  // Thermal fluctuations: the fluid's noise and the tracers' Langevin forces resume
+  // with the step count and the seed.
+  ASSERT_EQ(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, 1e-8), LBIB_OK);
+  ASSERT_EQ(lbib_sim_set_int(s, LBIB_OPT_SEED, 99), LBIB_OK);
 }
 
 std::vector<double> state(lbib_sim* s) {

@@ -86,10 +86,22 @@ TEST(ViscousCoupling, NoSlipLimitIsTheImmersedBoundary) {
   (void)unused;
   ASSERT_EQ(ibm.size(), noslip.size());
   EXPECT_EQ(std::memcmp(ibm.data(), noslip.data(), ibm.size() * sizeof(double)), 0);
+  // The largest finite friction runs the update (mobility 1/Γ ≈ 6e-309): the same bits.
+  const auto huge = run(std::numeric_limits<double>::max(), true).first;
+  EXPECT_EQ(std::memcmp(ibm.data(), huge.data(), ibm.size() * sizeof(double)), 0);
   double fmax = 0.0;
   for (double f : forces) fmax = std::max(fmax, std::fabs(f));
   const double g1 = 1e4, g2 = 1e5;
-  const double d1 = max_diff(run(g1, true).first, ibm), d2 = max_diff(run(g2, true).first, ibm);
+  const auto x1 = run(g1, true).first;
+  const double d1 = max_diff(x1, ibm), d2 = max_diff(run(g2, true).first, ibm);
+  // The displacements point along the forces: Σ (x − x_ibm)·F ≈ (steps/Γ) Σ |F|².
+  double along = 0.0, f2 = 0.0;
+  for (size_t i = 0; i < ibm.size(); ++i) {
+    along += (x1[i] - ibm[i]) * forces[i];
+    f2 += forces[i] * forces[i];
+  }
+  EXPECT_GT(along / (steps * f2 / g1), 0.8);
+  EXPECT_LT(along / (steps * f2 / g1), 1.1);
   // Each step adds F/Γ to a node's displacement (eq. 6.19); the fluid's answer to
   // the displaced nodes is of higher order. So the largest displacement is the
   // largest force component times steps/Γ, within the change of the forces over the
@@ -106,7 +118,10 @@ TEST(ViscousCoupling, NoSlipLimitIsTheImmersedBoundary) {
 // Fluid momentum Σ f c (exact under Guo forcing) plus the nodes' momentum m v,
 // less the reaction m (v(t) − v(t−1)) that the next step gives the fluid, grows by
 // exactly the host forces applied: to round-off, at every step. (Without the
-// reaction term the balance misses the nodes' last change of momentum.)
+// reaction term the balance misses the nodes' last change of momentum.) Setting
+// the same mass again halfway changes nothing; setting it to 0 at step 80 takes
+// the nodes' momentum m v(80) out of the system (the host's act) and the fluid
+// keeps what it gave them: from then on Σ f c = p0 + n Σ F − m Σ v(80).
 TEST(ViscousCoupling, FluidAndNodesConserveMomentum) {
   Sim s(14, 12, 10);
   EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_TAU, 0.8), LBIB_OK);
@@ -123,8 +138,10 @@ TEST(ViscousCoupling, FluidAndNodesConserveMomentum) {
   s.get()->sim.totals(m0, p0);
   const double ftot[3] = {f[0] + f[3] + f[6], f[1] + f[4] + f[7], f[2] + f[5] + f[8]};
   std::vector<double> vprev(9, 0.0);
-  double worst = 0.0, in_flight = 0.0;
-  for (int n = 1; n <= 80; ++n) {
+  double worst = 0.0, in_flight = 0.0, kept[3] = {0, 0, 0};
+  for (int n = 1; n <= 100; ++n) {
+    if (n == 41) LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, mass));
+    if (n == 81) LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, 0.0));
     LBIB_ASSERT_OK(lbib_sim_step(s, 1));
     const auto v = copy3(s, id, lbib_mesh_copy_velocities);
     double mass_now = 0.0, p[3];
@@ -135,18 +152,23 @@ TEST(ViscousCoupling, FluidAndNodesConserveMomentum) {
         nodes += mass * v[size_t(3 * i + a)];
         reaction += mass * (v[size_t(3 * i + a)] - vprev[size_t(3 * i + a)]);
       }
+      if (n == 80) kept[a] = nodes;
       const double expected = p0[a] + n * ftot[a];
-      worst = std::max(worst, std::fabs(p[a] + nodes - reaction - expected));
+      const double balance = n <= 80 ? p[a] + nodes - reaction : p[a] + kept[a];
+      worst = std::max(worst, std::fabs(balance - expected));
       in_flight = std::max(in_flight, std::fabs(reaction));
     }
     vprev = v;
     EXPECT_NEAR(mass_now, m0, 1e-12 * m0);
   }
   std::printf("momentum: balance off by at most %.2e, reaction in flight up to %.2e\n", worst, in_flight);
-  // Round-off of the sums over the cells, at the scale of the momentum put in.
+  // Round-off of the sums over the cells: the populations are stored less their
+  // weights (fluid.hpp), so the terms are of the size of the deviations, whose
+  // scale is the momentum put in.
   double fabs_sum = 0.0;
   for (double v : f) fabs_sum += std::fabs(v);
-  const double tol = 10.0 * double(14 * 12 * 10) * std::numeric_limits<double>::epsilon() * 80 * fabs_sum;
+  const double tol =
+      10.0 * double(14 * 12 * 10) * std::numeric_limits<double>::epsilon() * 100 * fabs_sum;
   EXPECT_LT(worst, tol) << "momentum balance off by " << worst;
   EXPECT_GT(in_flight, 1e4 * worst);  // the in-flight term is large enough to matter
 }
@@ -280,7 +302,7 @@ TEST(ViscousCoupling, RefusesBadValuesAndChangesNothing) {
   LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, 3.0));
   LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, 0.25));
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (double bad : {0.0, -1.0, -kInf, nan}) {
+  for (double bad : {0.0, -1.0, -kInf, nan, 1e-310}) {
     EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, bad), LBIB_EINVAL) << bad;
     EXPECT_NE(std::string(lbib_last_error()).find("FRICTION"), std::string::npos);
   }

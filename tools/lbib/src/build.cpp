@@ -238,6 +238,10 @@ Built build_scene(const Scene& sc, const Overrides& ov) {
   }
   if (sc.trt_magic)
     check_scene(sc, lbib_sim_set_real(sim, LBIB_OPT_TRT_MAGIC, *sc.trt_magic), "fluid.trt_magic");
+  if (sc.temperature)
+    check_scene(sc, lbib_sim_set_real(sim, LBIB_OPT_TEMPERATURE, *sc.temperature),
+                "fluid.temperature");
+  if (sc.seed) check_scene(sc, lbib_sim_set_int(sim, LBIB_OPT_SEED, *sc.seed), "fluid.seed");
   if (ov.threads) {
     check_scene(sc, lbib_sim_set_int(sim, LBIB_OPT_NUM_THREADS, *ov.threads), "fluid.threads",
                 "--threads " + std::to_string(*ov.threads));

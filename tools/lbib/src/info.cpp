@@ -174,6 +174,11 @@ int info_checkpoint(const std::string& path) {
               num((tau - 0.5) / 3).c_str(),
               coll == LBIB_COLLISION_TRT ? (", magic " + num(magic)).c_str() : "",
               prec == LBIB_PRECISION_FLOAT ? "float" : "double");
+  double kT = 0;
+  int64_t seed = 0;
+  if (lbib_sim_get_real(raw, LBIB_OPT_TEMPERATURE, &kT) == LBIB_OK && kT > 0 &&
+      lbib_sim_get_int(raw, LBIB_OPT_SEED, &seed) == LBIB_OK)
+    std::printf("  thermal     kT %s, seed %lld\n", num(kT).c_str(), static_cast<long long>(seed));
   std::printf("  ibm         stencil %s", stencil >= 2 && stencil <= 5 ? stencils[stencil] : "?");
   if (interval > 1) std::printf(", membrane forces every %lld steps", static_cast<long long>(interval));
   std::printf("\n");

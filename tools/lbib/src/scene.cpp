@@ -510,7 +510,9 @@ void read_scene(Parser& p, const toml::table& root) {
   }
 
   if (const toml::table* t = top.table("fluid")) {
-    Table f(p, *t, "fluid", {"tau", "viscosity", "collision", "trt_magic", "precision", "threads"});
+    Table f(p, *t, "fluid",
+            {"tau", "viscosity", "collision", "trt_magic", "precision", "threads", "temperature",
+             "seed"});
     f.refuse_unknown();
     sc.tau = f.real("tau");
     sc.viscosity = f.real("viscosity");
@@ -521,6 +523,9 @@ void read_scene(Parser& p, const toml::table& root) {
     if (auto c = f.choice("precision", kPrecisions))
       sc.precision = *c == 0 ? LBIB_PRECISION_DOUBLE : LBIB_PRECISION_FLOAT;
     sc.threads = f.integer("threads", INT64_MIN, "an integer (0 = OpenMP's default)");
+    // Thermal fluctuations; the library judges the values (kT >= 0, BGK/TRT only).
+    sc.temperature = f.real("temperature", "a number >= 0 (kT in lattice units)");
+    sc.seed = f.integer("seed", INT64_MIN, "an integer >= 0");
   }
 
   if (const toml::table* t = top.table("boundaries")) read_boundaries(p, *t);

@@ -56,6 +56,8 @@ struct Scene {
   std::optional<double> viscosity;
   std::optional<int32_t> collision;
   std::optional<double> trt_magic;
+  std::optional<double> temperature;  // kT (LBIB_OPT_TEMPERATURE)
+  std::optional<int64_t> seed;        // LBIB_OPT_SEED
   std::optional<int32_t> precision;  // lbib_precision
   std::optional<int64_t> threads;
 

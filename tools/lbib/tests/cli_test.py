@@ -160,6 +160,9 @@ BAD = [
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'friction = 0.0  # <-\n',
      "mesh[1].friction", "FRICTION must be > 0"),
+    ("thermal MRT, refused by the library",
+     '[domain]\nsize = [8, 8, 8]\n[fluid]\ncollision = "mrt"\ntemperature = 1e-5  # <-\n',
+     "fluid.temperature", "not supported"),
     ("negative node mass, refused by the library",
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'node_mass = -1  # <-\n',
@@ -372,6 +375,12 @@ def test_info():
     r = lbib("info", os.path.join(ARGS.work, "visc", "small_000006.lbchk"))
     check(r.returncode == 0 and "k_tether 0.05, friction 2.5, node_mass 0.125" in r.stdout,
           f"info of a viscous run: {r.stdout} {r.stderr}")
+    # So do the temperature and seed of [fluid].
+    warm = write("warm.toml", SMALL.replace("tau = 0.9", "tau = 0.9\ntemperature = 1e-6\nseed = 42"))
+    r = lbib("run", warm, "--steps", "6", "--checkpoint-every", "6", "-q", "--out", os.path.join(ARGS.work, "warm"))
+    check(r.returncode == 0, f"run with a temperature: {r.stderr}")
+    r = lbib("info", os.path.join(ARGS.work, "warm", "small_000006.lbchk"))
+    check(r.returncode == 0 and "thermal     kT 1e-06, seed 42" in r.stdout, f"info of a thermal run: {r.stdout} {r.stderr}")
     # The membrane interval of a scene reaches the library and its checkpoints.
     held = write("held.toml", SMALL.replace('stencil = "phi4"',
                                             'stencil = "phi4"\nmembrane_interval = 3\nslab_balance = false'))

@@ -44,6 +44,8 @@ const LBIB_OPT_GUARD_MAX_NODE_SPEED = Int32(15)
 const LBIB_OPT_GUARD_MAX_STRETCH = Int32(16)
 const LBIB_OPT_MEMBRANE_INTERVAL = Int32(17)
 const LBIB_OPT_SLAB_BALANCE = Int32(18)
+const LBIB_OPT_TEMPERATURE = Int32(19)
+const LBIB_OPT_SEED = Int32(20)
 
 # enum lbib_report
 const LBIB_REPORT_MAX_MACH = Int32(100)
@@ -153,6 +155,8 @@ const OPTION_KIND = Dict{Int32,Symbol}(
     LBIB_OPT_GUARD_MAX_STRETCH => :real,
     LBIB_OPT_MEMBRANE_INTERVAL => :int,
     LBIB_OPT_SLAB_BALANCE => :int,
+    LBIB_OPT_TEMPERATURE => :real,
+    LBIB_OPT_SEED => :int,
 )
 
 # The C functions, in header order; _FPTRS[i] is the address of _SYMBOLS[i].
@@ -759,9 +763,9 @@ end
 `int32_t lbib_mesh_set_real(lbib_sim *sim, int32_t id, int32_t key, double value)`
 
 Sets a real mesh key (moduli, finite and >= 0). A modulus of 0 switches its term
-off at no cost. LBIB_MESH_FRICTION takes Γ > 0 or +inf, LBIB_MESH_NODE_MASS m >= 0
-(finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fluid exactly
-as without them. Returns LBIB_OK, LBIB_EINVAL.
+off at no cost. LBIB_MESH_FRICTION takes Γ >= 1e-300 or +inf, LBIB_MESH_NODE_MASS
+m >= 0 (finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fluid
+exactly as without them. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_set_real(sim, id, key, value)
     p = @inbounds _FPTRS[35]
@@ -833,12 +837,13 @@ end
 
 `int32_t lbib_mesh_copy_positions(const lbib_sim *sim, int32_t id, double *dst, int64_t len)`
 
-Copies node positions, velocities (of the last step, eq. 6.6) or total node
-forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
-with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
-model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
-step before (docs/design.md).
-Returns LBIB_OK, LBIB_EINVAL.
+Copies node positions, velocities of the last step (eq. 6.6: the fluid's at the
+node; with a finite LBIB_MESH_FRICTION the nodes' own) or total node forces of
+the last step (model + host) into dst [out], len = 3*nverts. For nodes with mass
+(LBIB_MESH_NODE_MASS > 0) the forces are those the last step spread to the fluid:
+model + host − m (v_prev − v_prev2), where v_prev is what copy_velocities returned
+before that step and v_prev2 the step before (the reaction to the nodes' last
+acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_positions(sim, id, dst, len)
     p = @inbounds _FPTRS[40]
@@ -851,12 +856,13 @@ end
 
 `int32_t lbib_mesh_copy_velocities(const lbib_sim *sim, int32_t id, double *dst, int64_t len)`
 
-Copies node positions, velocities (of the last step, eq. 6.6) or total node
-forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
-with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
-model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
-step before (docs/design.md).
-Returns LBIB_OK, LBIB_EINVAL.
+Copies node positions, velocities of the last step (eq. 6.6: the fluid's at the
+node; with a finite LBIB_MESH_FRICTION the nodes' own) or total node forces of
+the last step (model + host) into dst [out], len = 3*nverts. For nodes with mass
+(LBIB_MESH_NODE_MASS > 0) the forces are those the last step spread to the fluid:
+model + host − m (v_prev − v_prev2), where v_prev is what copy_velocities returned
+before that step and v_prev2 the step before (the reaction to the nodes' last
+acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_velocities(sim, id, dst, len)
     p = @inbounds _FPTRS[41]
@@ -869,12 +875,13 @@ end
 
 `int32_t lbib_mesh_copy_forces(const lbib_sim *sim, int32_t id, double *dst, int64_t len)`
 
-Copies node positions, velocities (of the last step, eq. 6.6) or total node
-forces of the last step (model + host) into dst [out], len = 3*nverts. For nodes
-with mass (LBIB_MESH_NODE_MASS > 0) the forces are those spread to the fluid:
-model + host − m (v(t) − v(t−1)), the reaction to the nodes' acceleration of the
-step before (docs/design.md).
-Returns LBIB_OK, LBIB_EINVAL.
+Copies node positions, velocities of the last step (eq. 6.6: the fluid's at the
+node; with a finite LBIB_MESH_FRICTION the nodes' own) or total node forces of
+the last step (model + host) into dst [out], len = 3*nverts. For nodes with mass
+(LBIB_MESH_NODE_MASS > 0) the forces are those the last step spread to the fluid:
+model + host − m (v_prev − v_prev2), where v_prev is what copy_velocities returned
+before that step and v_prev2 the step before (the reaction to the nodes' last
+acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_forces(sim, id, dst, len)
     p = @inbounds _FPTRS[42]
