@@ -224,6 +224,10 @@ class Fluid {
     if (xwall_live_) sync_xwall(false);
     return f_;
   }
+  // Tests only: takes the state as good without the scan before the next step, so
+  // that the step's own density check (its backstop, which no state written through
+  // the public interface reaches) is what meets a bad input.
+  void trust_state_for_test() { suspect_ = false; }
   int parity() const { return parity_; }
   void set_parity(int parity) {
     retire_xwall();

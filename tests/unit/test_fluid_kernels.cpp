@@ -335,6 +335,34 @@ TEST(FluidKernels, CollapseIsCaughtAtTheNextStep) {
   collapse(Scene{{8, 6, 8}, {}, 0.15, true, "collapse-solids"}, 3 + 8 * (5 + 6 * 6));
 }
 
+// The step's own check of its input densities, the backstop behind the scan that a
+// state written from outside gets first: with that scan skipped, a bad input
+// density is still reported, at the cell the reference names, on 1 and 2 threads,
+// in a periodic box and with solids (rows in blocks of 32; the bad cell in row 41,
+// not the first row of its block, so every row's own flag counts).
+TEST(FluidKernels, KernelBackstopNamesABadInputDensity) {
+  const Scene scenes_[2] = {Scene{{8, 6, 5}, {}, 0.0, false, "backstop"},
+                            Scene{{8, 6, 8}, {}, 0.15, false, "backstop-solids"}};
+  const int64_t cells[2] = {4 + 8 * (3 + 6 * 2), 3 + 8 * (5 + 6 * 6)};
+  for (int k = 0; k < 2; ++k)
+    for (int threads : {1, 2}) {
+      Pair<double> p(scenes_[k], 11u);
+      const Relaxation r = relaxation(Collision::TRT, 0.8);
+      p.step(r, threads);  // parity 1
+      int64_t c = cells[k];
+      while (!p.opt.is_fluid(c)) ++c;
+      const Grid& g = scenes_[k].grid;
+      const size_t rest =
+          size_t(0 * g.ghost_cells() + g.gcell(c % g.nx, (c / g.nx) % g.ny, c / (g.nx * g.ny)));
+      p.opt.populations()[rest] = -1.5;
+      p.ref.populations()[rest] = -1.5;
+      p.opt.trust_state_for_test();
+      EXPECT_EQ(p.ref.step(r, nullptr, p.body), c);
+      EXPECT_EQ(p.opt.step(r, nullptr, p.body, threads), c)
+          << scenes_[k].name << ", " << threads << " threads";
+    }
+}
+
 }  // namespace
 
 namespace {
