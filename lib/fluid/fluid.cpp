@@ -329,19 +329,30 @@ void thermal_noise_row(const ThermalRow& t, uint64_t cell0, int64_t n, Real* __r
 // Adds the noise to the post-collision populations of the run [x0, x1) that the
 // kernel has stored (slot p[q] + x holds population opposite(q) of cell x), √ρ times
 // it with ρ the cell's density (rho). Row Q of `noise` is scratch for the √ρ.
-// (Apart from the kernel: inside it, the 19 extra loads kept GCC from vectorising
-// the cell loop.)
+// Returns whether any value left the bounds of out_of_bounds (the kernel tested
+// them before the noise): the next step then scans first, as for any step whose
+// result is suspect. (Apart from the kernel: inside it, the 19 extra loads kept
+// GCC from vectorising the cell loop.)
 template <class Real>
-void add_thermal_noise(Real* const* p, int64_t x0, int64_t x1, const Real* __restrict rho,
-                       Real* noise, int64_t stride) {
+int add_thermal_noise(Real* const* p, int64_t x0, int64_t x1, const Real* __restrict rho,
+                      Real* noise, int64_t stride) {
   Real* __restrict sr = noise + Q * stride;
   for (int64_t x = x0; x < x1; ++x) sr[x] = std::sqrt(rho[x]);
+  int sus = 0;
   for (int q = 0; q < Q; ++q) {
     Real* __restrict d = p[q];
     const Real* __restrict nz = noise + opposite(q) * stride;
+    const Real lo = Real(-0.9 * w[q]);  // (w[q] = w[opposite(q)])
+    int s = 0;
 #pragma GCC ivdep
-    for (int64_t x = x0; x < x1; ++x) d[x] += sr[x] * nz[x];
+    for (int64_t x = x0; x < x1; ++x) {
+      const Real v = d[x] + sr[x] * nz[x];
+      d[x] = v;
+      s |= int(out_of_bounds(v, lo));
+    }
+    sus |= s;
   }
+  return sus;
 }
 
 }  // namespace
@@ -974,10 +985,10 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // The densities of a block of kRowBlock rows (the links and the x walls' copies
     // after the block's kernels read them), nx per row.
     std::vector<Real> rho_blk(static_cast<size_t>(kRowBlock * nx));
-    // Thermal: the noise of the row in progress, Q rows of nstride (a masked tail
-    // line reads up to a line past the row's end).
+    // Thermal: the noise of the run in progress, Q rows of nstride indexed by x, and
+    // row Q scratch (lines of whole cache lines).
     constexpr int64_t VL = 64 / int64_t(sizeof(Real));
-    const int64_t nstride = Thermal ? (nx + 2 * VL) / VL * VL : 0;
+    const int64_t nstride = Thermal ? (nx + VL - 1) / VL * VL : 0;
     std::vector<Real> noise(static_cast<size_t>(Thermal ? (Q + 1) * nstride : 0), Real(0));
     // Rows in blocks of contiguous rows (the x-runs are the unit-stride SIMD loops),
     // handed out dynamically: on a shared machine a static split waits for the
@@ -1104,7 +1115,6 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         for (int q = 0; q < Q; ++q) p[q] = A + face_row_slot(q, y, z);
       }
       const double* frow = HasField ? force + 3 * nx * r : nullptr;
-      if constexpr (Thermal) thermal_noise_row(trow, uint64_t(nx * r), nx, noise.data(), nstride);
       int bad = 0;
       // At parity 1 the periodic x neighbours of the row's end cells wrap. Rather than
       // running those cells alone (a scalar pass of the loop), their wrapped slots are
@@ -1143,7 +1153,11 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
         const int64_t x0 = runs_[size_t(j)].x0, x1 = runs_[size_t(j)].x1;
         const int64_t gap = j + 1 < je ? runs_[size_t(j + 1)].x0 - x1 : 0;
         run_cells<C, HasField>(p, x0, x1, gap, frow, bF, k, rho_buf, bad, suspect);
-        if constexpr (Thermal) add_thermal_noise(p, x0, x1, rho_buf, noise.data(), nstride);
+        if constexpr (Thermal) {
+          // (per run: no numbers for solid cells)
+          thermal_noise_row(trow, uint64_t(nx * r + x0), x1 - x0, noise.data() + x0, nstride);
+          suspect |= add_thermal_noise(p, x0, x1, rho_buf, noise.data(), nstride);
+        }
       }
       if (wrap_x) ghost_copy(false);
       return bad;

@@ -16,7 +16,10 @@ inline uint64_t splitmix64(uint64_t z) {
 }
 
 // The starting point of one stream of a seed (the fluid's populations, the nodes'
-// Langevin forces): far apart on SplitMix64's Weyl sequence for any two.
+// Langevin forces of one mesh) on SplitMix64's Weyl sequence: a pseudo-random
+// point, so two streams share numbers only where their counters happen to differ by
+// the distance of their starts, for N numbers drawn a chance of about N/2^64 (N =
+// 10^13 numbers, 10^5 steps of 256³: 5e-7).
 inline uint64_t stream_start(uint64_t seed, uint64_t stream) {
   return splitmix64(seed ^ splitmix64(stream));
 }
@@ -28,15 +31,16 @@ inline double unit(uint64_t start, uint64_t counter) {
   return (double(h >> 11) * 0x1.0p-53 - 0.5) * 3.4641016151377545870548926830117;  // √12
 }
 
-// Numbers 2 counter and 2 counter + 1 of the stream, from the two halves of one
-// 64-bit output: each uniform on [−√3, √3) in steps of 2^−32 · √12, variance 1 − 2^−64.
+// Two numbers of the stream from the two halves of one 64-bit output at `counter`:
+// each on the grid of 2^32 points (k + 1/2) 2^−32 √12 − √3 (mean 0, variance
+// 1 − 2^−64).
 inline void unit_pair(uint64_t start, uint64_t counter, double& a, double& b) {
   constexpr uint64_t gamma = 0x9e3779b97f4a7c15ULL;
   const uint64_t h = splitmix64(start + counter * gamma);
   constexpr double scale = 0x1.0p-32 * 3.4641016151377545870548926830117,
                    shift = 0.5 * 3.4641016151377545870548926830117;
-  a = double(uint32_t(h)) * scale - shift;
-  b = double(uint32_t(h >> 32)) * scale - shift;
+  a = (double(uint32_t(h)) + 0.5) * scale - shift;
+  b = (double(uint32_t(h >> 32)) + 0.5) * scale - shift;
 }
 
 inline constexpr uint64_t kFluidStream = 0x6c62696274686d6cULL;  // ASCII "lbibthml"

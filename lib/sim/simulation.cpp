@@ -62,14 +62,20 @@ void Simulation::set_tau(double tau) {
   touch();
 }
 
+// MRT and a temperature exclude each other (either order).
+void Simulation::refuse_thermal_mrt() {
+  fail(LBIB_ENOTSUP,
+       "MRT with thermal fluctuations (LBIB_OPT_TEMPERATURE > 0) is not supported: the noise needs "
+       "BGK or "
+       "TRT, whose modes relax alike within each parity (d'Humieres' MRT basis is not orthogonal "
+       "in the "
+       "weights' metric, docs/design.md)");
+}
+
 void Simulation::set_collision(fluid::Collision c) {
   const int v = static_cast<int>(c);
   if (v < 0 || v > 2) fail(LBIB_EINVAL, "collision must be BGK (0), TRT (1) or MRT (2), got ", v);
-  if (c == fluid::Collision::MRT && relax_.kT > 0.0)
-    fail(LBIB_ENOTSUP, "MRT with thermal fluctuations is not supported (LBIB_OPT_TEMPERATURE is ",
-         relax_.kT,
-         "): the noise needs BGK or TRT, whose modes relax alike within each parity "
-         "(docs/design.md)");
+  if (c == fluid::Collision::MRT && relax_.kT > 0.0) refuse_thermal_mrt();
   relax_.collision = c;
   touch();
 }
@@ -77,11 +83,7 @@ void Simulation::set_collision(fluid::Collision c) {
 void Simulation::set_temperature(double kT) {
   if (!std::isfinite(kT) || kT < 0.0)
     fail(LBIB_EINVAL, "LBIB_OPT_TEMPERATURE must be finite and >= 0, got ", kT);
-  if (kT > 0.0 && relax_.collision == fluid::Collision::MRT)
-    fail(LBIB_ENOTSUP,
-         "thermal fluctuations with MRT are not supported: the noise needs BGK or TRT, whose modes "
-         "relax alike "
-         "within each parity (docs/design.md); set LBIB_OPT_COLLISION first");
+  if (kT > 0.0 && relax_.collision == fluid::Collision::MRT) refuse_thermal_mrt();
   relax_.kT = kT;
   touch();
 }

@@ -125,6 +125,7 @@ class Simulation {
   void fix_slabs(std::vector<int64_t> cuts) { slab_balance_.fix(std::move(cuts)); }
   const fluid::Relaxation& relaxation() const { return relax_; }
   void set_temperature(double kT);
+  [[noreturn]] static void refuse_thermal_mrt();
   void set_seed(int64_t seed);
   const std::array<double, 3>& body_force() const { return body_; }
   int threads() const { return threads_; }

@@ -1,15 +1,18 @@
 // Thermal fluctuations (LBIB_OPT_TEMPERATURE, docs/design.md): fluctuating BGK/TRT
 // and the Langevin force of the viscous coupling (seed eq. 6.15).
-// - equipartition in every cell: <ρ u_a²> = kT and <δρ²> = 3 kT ρ, for BGK and TRT,
-//   near τ = 1/2 and far from it, double and float storage (the noise of Adhikari
+// - equipartition: <ρ u_a²> = kT and <δρ²> = 3 kT ρ over the cells, for BGK and TRT,
+//   near τ = 1/2 and far from it, double and float storage, with walls and a solid
+//   (the noise of Adhikari
 //   et al. 2005 / Dünweg, Schiller and Ladd 2007 makes the linearised lattice
 //   fluid's equilibrium exact for every mode, so the bound is the statistics alone);
 // - the noise carries no mass and no momentum: both balances hold to round-off;
 // - the random numbers are a function of (seed, step, cell): the same bits for any
 //   thread count, others for another seed;
 // - a node with friction Γ and no mass diffuses with D = kT/Γ (plus the fluid's own
-//   motion, a thousand times smaller here); one with mass m holds <m v²> between
-//   kT m/(m + Γ/2) (its implicit update's own share) and kT;
+//   motion, a thousand times smaller here); one with mass m holds <m v²> =
+//   kT m/(m + Γ/2), its implicit update's value;
+// - a temperature too high for the lattice is refused at the next step, before
+//   anything is written;
 // - bad values and MRT (not supported with noise) are refused and change nothing.
 #include <gtest/gtest.h>
 
@@ -35,14 +38,22 @@ struct Stat {
   double mean = 0.0, err = 0.0;  // mean of the samples and its standard error
 };
 
-Stat stat(const std::vector<double>& v) {
-  Stat s;
-  for (double x : v) s.mean += x;
-  s.mean /= double(v.size());
+// Mean and standard error by batch means (batches of `batch` consecutive samples:
+// samples closer than that may be correlated; batch = 1 for independent ones).
+Stat stat(const std::vector<double>& v, size_t batch = 1) {
+  std::vector<double> m;
+  for (size_t i = 0; i + batch <= v.size(); i += batch) {
+    double s = 0.0;
+    for (size_t j = 0; j < batch; ++j) s += v[i + j];
+    m.push_back(s / double(batch));
+  }
+  Stat st;
+  for (double x : m) st.mean += x;
+  st.mean /= double(m.size());
   double var = 0.0;
-  for (double x : v) var += (x - s.mean) * (x - s.mean);
-  s.err = std::sqrt(var / double(v.size() - 1) / double(v.size()));
-  return s;
+  for (double x : m) var += (x - st.mean) * (x - st.mean);
+  st.err = std::sqrt(var / double(m.size() - 1) / double(m.size()));
+  return st;
 }
 
 struct Case {
@@ -50,16 +61,19 @@ struct Case {
   int collision;
   double tau;
   int precision;
+  bool walls;  // z walls and a solid block
+  int64_t seed;
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 class Equipartition : public ::testing::TestWithParam<Case> {};
 
-// Samples 10 steps apart (a cell's velocity forgets itself within a few relaxation
-// times; the few long-wave modes that do not are 6 of 3·16³); each sample is the
-// mean over the 4096 cells. Asserted: within 5 standard errors of 1.
-TEST_P(Equipartition, EveryCellHoldsKT) {
+// Samples 10 steps apart after 300 steps, each the mean over the fluid cells, the
+// error by batch means of 5 samples (50 steps: near τ = 1/2 a quarter of the shear
+// modes live longer than 10 steps). Asserted: within 5 standard errors of 1. Each
+// case has its own seed.
+TEST_P(Equipartition, CellsHoldKT) {
   const Case c = GetParam();
   const int64_t n = 16, cells = n * n * n;
   const double kT = 1e-4;
@@ -68,40 +82,55 @@ TEST_P(Equipartition, EveryCellHoldsKT) {
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TAU, c.tau));
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_PRECISION, c.precision));
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, kT));
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_SEED, c.seed));
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1));
+  std::vector<uint8_t> mask(size_t(cells), 0);
+  if (c.walls) {
+    LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_WALL, nullptr));
+    LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_WALL, nullptr));
+    for (int64_t z = 5; z < 10; ++z)
+      for (int64_t y = 4; y < 9; ++y)
+        for (int64_t x = 6; x < 12; ++x) mask[size_t(x + n * (y + n * z))] = 1;
+    LBIB_ASSERT_OK(lbib_sim_set_solid(s, mask.data(), cells));
+  }
   LBIB_ASSERT_OK(lbib_sim_step(s, 300));
-  const int samples = kSanitized ? 20 : 60;
+  const int samples = kSanitized ? 30 : 60;
   std::vector<double> ke[3], dr;
   for (int k = 0; k < samples; ++k) {
     LBIB_ASSERT_OK(lbib_sim_step(s, 10));
     const auto rho = s.field(LBIB_FIELD_DENSITY), u = s.field(LBIB_FIELD_VELOCITY);
-    double e[3] = {0, 0, 0}, d = 0.0;
+    double e[3] = {0, 0, 0}, d = 0.0, fluid = 0.0;
     for (int64_t i = 0; i < cells; ++i) {
+      if (mask[size_t(i)]) continue;
+      fluid += 1.0;
       for (int a = 0; a < 3; ++a)
         e[a] += rho[size_t(i)] * u[size_t(3 * i + a)] * u[size_t(3 * i + a)];
       d += (rho[size_t(i)] - 1.0) * (rho[size_t(i)] - 1.0);
     }
-    for (int a = 0; a < 3; ++a) ke[a].push_back(e[a] / double(cells) / kT);
-    dr.push_back(d / double(cells) / (3.0 * kT));
+    for (int a = 0; a < 3; ++a) ke[a].push_back(e[a] / fluid / kT);
+    dr.push_back(d / fluid / (3.0 * kT));
   }
   for (int a = 0; a < 3; ++a) {
-    const Stat st = stat(ke[a]);
+    const Stat st = stat(ke[a], 5);
     std::printf("%s: <rho u_%c^2>/kT = %.4f +- %.4f\n", c.name, "xyz"[a], st.mean, st.err);
     EXPECT_LT(std::fabs(st.mean - 1.0), 5.0 * st.err) << c.name << " axis " << a;
     EXPECT_LT(st.err, 0.01);  // the statistics can tell a 5 % error
   }
-  const Stat st = stat(dr);
+  const Stat st = stat(dr, 5);
   std::printf("%s: <drho^2>/(3 kT) = %.4f +- %.4f\n", c.name, st.mean, st.err);
   EXPECT_LT(std::fabs(st.mean - 1.0), 5.0 * st.err) << c.name;
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Thermal, Equipartition,
-    ::testing::Values(Case{"TRT tau 0.8", LBIB_COLLISION_TRT, 0.8, LBIB_PRECISION_DOUBLE},
-                      Case{"BGK tau 1", LBIB_COLLISION_BGK, 1.0, LBIB_PRECISION_DOUBLE},
-                      Case{"TRT tau 0.55", LBIB_COLLISION_TRT, 0.55, LBIB_PRECISION_DOUBLE},
-                      Case{"BGK tau 2", LBIB_COLLISION_BGK, 2.0, LBIB_PRECISION_DOUBLE},
-                      Case{"TRT tau 0.8 float", LBIB_COLLISION_TRT, 0.8, LBIB_PRECISION_FLOAT}),
+    ::testing::Values(
+        Case{"TRT tau 0.8", LBIB_COLLISION_TRT, 0.8, LBIB_PRECISION_DOUBLE, false, 1},
+        Case{"BGK tau 1", LBIB_COLLISION_BGK, 1.0, LBIB_PRECISION_DOUBLE, false, 2},
+        Case{"TRT tau 0.55", LBIB_COLLISION_TRT, 0.55, LBIB_PRECISION_DOUBLE, false, 3},
+        Case{"BGK tau 2", LBIB_COLLISION_BGK, 2.0, LBIB_PRECISION_DOUBLE, false, 4},
+        Case{"TRT tau 0.8 float", LBIB_COLLISION_TRT, 0.8, LBIB_PRECISION_FLOAT, false, 5},
+        Case{"TRT tau 0.8 walls and a solid", LBIB_COLLISION_TRT, 0.8, LBIB_PRECISION_DOUBLE, true,
+             6}),
     [](const ::testing::TestParamInfo<Case>& i) {
       std::string n = i.param.name;
       for (char& ch : n)
@@ -109,9 +138,9 @@ INSTANTIATE_TEST_SUITE_P(
       return n;
     });
 
-// With walls, a solid block and a body force: mass stays, and momentum changes by
-// the applied force and the walls' exchange only, as without noise: checked in a
-// periodic box (no wall exchange) where Σ f c grows by exactly cells · g a step.
+// In a periodic box with a body force: the mass stays and Σ f c grows by exactly
+// cells · g a step, to the round-off of the sums (19 · cells additions of values
+// below 1: about 19 · cells · ε · mass at most).
 TEST(Thermal, NoiseCarriesNoMassOrMomentum) {
   const int64_t n = 12, cells = n * n * n;
   Sim s(n, n, n);
@@ -135,8 +164,9 @@ TEST(Thermal, NoiseCarriesNoMassOrMomentum) {
   }
   std::printf("noise: mass off by %.2e, momentum by %.2e; largest |u| %.3g\n", worst_m, worst_p,
               moved);
-  EXPECT_LT(worst_m, 1e-12 * m0);
-  EXPECT_LT(worst_p, 1e-12 * m0);
+  const double bound = 19.0 * double(cells) * std::numeric_limits<double>::epsilon() * m0;
+  EXPECT_LT(worst_m, bound);
+  EXPECT_LT(worst_p, bound);
   EXPECT_GT(moved, 10.0 * 50 * g[0]);  // the noise is there: far above the forced flow
 }
 
@@ -180,6 +210,7 @@ TEST(Thermal, MasslessNodesDiffuseWithKTOverFriction) {
   Sim s(n, n, n);
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, kT));
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_SEED, 3));
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1));
   std::vector<double> x0;
   for (int i = 0; i < 8; ++i)
     for (int a = 0; a < 3; ++a) x0.push_back(1.3 + 1.37 * double((i * 3 + a * 5) % 8));
@@ -209,13 +240,16 @@ TEST(Thermal, MasslessNodesDiffuseWithKTOverFriction) {
 
 // Nodes of mass m = 1 with Γ = 0.1: the implicit update alone, in a fluid at rest,
 // holds <m v²> = kT m/(m + Γ/2) (a first-order error of the time step, the price
-// of a diffusion exactly kT/Γ); the fluid's own fluctuations, which the drag passes
-// on, add to it, up to the continuous-time kT.
-TEST(Thermal, MassiveNodesNearEquipartition) {
+// of a diffusion exactly kT/Γ). The fluctuating fluid's share through the drag is
+// small at this Γ (2 % of kT with the nodes' own noise off) and comes with the
+// fluid's answer to the nodes; what the runs show (seeds 0–5: 0.935–0.961) is the
+// update's own value, asserted within 5 standard errors.
+TEST(Thermal, MassiveNodesHoldTheUpdatesEquipartition) {
   const int64_t n = 12;
   const double kT = 1e-4, gamma = 0.1, mass = 1.0;
   Sim s(n, n, n);
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, kT));
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1));
   std::vector<double> x0;
   for (int i = 0; i < 8; ++i)
     for (int a = 0; a < 3; ++a) x0.push_back(1.3 + 1.37 * double((i * 3 + a * 5) % 8));
@@ -226,7 +260,7 @@ TEST(Thermal, MassiveNodesNearEquipartition) {
   LBIB_ASSERT_OK(lbib_sim_step(s, 300));
   // Batches of 50 samples 10 steps apart: the velocity forgets itself in m/Γ = 10
   // steps, the batches are independent.
-  const int batches = kSanitized ? 6 : 20;
+  const int batches = kSanitized ? 8 : 30;
   std::vector<double> v(24), means;
   for (int b = 0; b < batches; ++b) {
     double sum = 0.0;
@@ -240,9 +274,33 @@ TEST(Thermal, MassiveNodesNearEquipartition) {
   const Stat st = stat(means);
   const double own = mass / (mass + gamma / 2);
   std::printf("massive nodes: <m v^2>/kT = %.4f +- %.4f (own share %.4f)\n", st.mean, st.err, own);
-  EXPECT_GT(st.mean, own - 5.0 * st.err);
-  EXPECT_LT(st.mean, 1.0 + 5.0 * st.err);
-  EXPECT_LT(st.err, 0.02);
+  EXPECT_LT(std::fabs(st.mean - own), 5.0 * st.err);
+  EXPECT_LT(st.err, kSanitized ? 0.03 : 0.015);  // (enough to tell the half variance or no noise)
+}
+
+// Too hot for the lattice (kT = 0.1: density fluctuations of √(3 kT) ~ 0.5): a step
+// whose noise drives a population out of the kernel's bounds completes, and the
+// next call refuses before it writes anything (as for any suspect step), with the
+// guards off so that nothing else catches it first; no NaN is ever stepped on.
+TEST(Thermal, TooHotIsRefusedBeforeAnythingIsWritten) {
+  Sim s(8, 8, 8);
+  LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, 0.1));
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 0));
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_GUARD_ROLLBACK, 0));
+  int32_t st = LBIB_OK;
+  std::vector<double> before;
+  int64_t step_before = 0, step_after = -1;
+  for (int k = 0; k < 50 && st == LBIB_OK; ++k) {
+    before = s.field(LBIB_FIELD_DENSITY);
+    for (double r : before) ASSERT_TRUE(std::isfinite(r)) << "step " << k;
+    lbib_sim_get_step(s, &step_before);
+    st = lbib_sim_step(s, 1);
+  }
+  EXPECT_EQ(st, LBIB_EUNSTABLE);
+  EXPECT_NE(std::string(lbib_last_error()).find("density"), std::string::npos) << lbib_last_error();
+  lbib_sim_get_step(s, &step_after);
+  EXPECT_EQ(step_after, step_before);
+  EXPECT_EQ(s.field(LBIB_FIELD_DENSITY), before) << "the refused call changed the state";
 }
 
 TEST(Thermal, RefusesBadValuesAndMrt) {
