@@ -170,11 +170,13 @@ TEST(Thermal, NoiseCarriesNoMassOrMomentum) {
   EXPECT_GT(moved, 10.0 * 50 * g[0]);  // the noise is there: far above the forced flow
 }
 
-// A box split into slabs by row blocks (solids) and walls, 16384 cells (the
-// parallel threshold): 1 and 2 threads give the same bits; so does the same seed
-// again; another seed gives other numbers; temperature 0 is the deterministic step.
+// A box with walls and solids (rows in blocks) of 16384 cells (the parallel
+// threshold), and with meshes (the coupled step: slabs of planes per thread) — a
+// no-slip capsule and massive marker points with friction (their Langevin forces):
+// 1 and 2 threads give the same bits; so does the same seed again; another seed
+// gives other numbers; temperature 0 is the deterministic step.
 TEST(Thermal, NumbersDependOnSeedStepAndCellAlone) {
-  auto run = [](int threads, int64_t seed, double kT) {
+  auto run = [](int threads, int64_t seed, double kT, bool meshes) {
     Sim s(32, 32, 16);
     EXPECT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_WALL, nullptr), LBIB_OK);
     EXPECT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_WALL, nullptr), LBIB_OK);
@@ -190,15 +192,36 @@ TEST(Thermal, NumbersDependOnSeedStepAndCellAlone) {
     EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, threads), LBIB_OK);
     const double g[3] = {1e-6, 0, 0};
     EXPECT_EQ(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, g), LBIB_OK);
+    int32_t cap = 0, pts = 0;
+    if (meshes) {
+      const double c[3] = {24.0, 20.0, 8.0};
+      EXPECT_EQ(lbib_mesh_add_sphere(s, c, 3.0, 1, &cap), LBIB_OK);
+      const double x[9] = {4.5, 4.2, 3.3, 20.1, 27.7, 12.6, 9.9, 14.4, 7.5};
+      EXPECT_EQ(lbib_mesh_add(s, x, 3, nullptr, 0, &pts), LBIB_OK);
+      EXPECT_EQ(lbib_mesh_set_real(s, pts, LBIB_MESH_FRICTION, 0.5), LBIB_OK);
+      EXPECT_EQ(lbib_mesh_set_real(s, pts, LBIB_MESH_NODE_MASS, 0.2), LBIB_OK);
+    }
     EXPECT_EQ(lbib_sim_step(s, 12), LBIB_OK) << lbib_last_error();
-    return s.field(LBIB_FIELD_VELOCITY);
+    auto out = s.field(LBIB_FIELD_VELOCITY);
+    for (int32_t id : {cap, pts}) {
+      if (!id) continue;
+      int64_t nv = 0;
+      lbib_mesh_get_size(s, id, &nv, nullptr);
+      std::vector<double> x(size_t(3 * nv));
+      EXPECT_EQ(lbib_mesh_copy_positions(s, id, x.data(), 3 * nv), LBIB_OK);
+      out.insert(out.end(), x.begin(), x.end());
+    }
+    return out;
   };
-  const auto a1 = run(1, 7, 1e-5), a2 = run(2, 7, 1e-5), b = run(1, 8, 1e-5);
-  EXPECT_EQ(a1, a2);
-  EXPECT_NE(a1, b);
-  EXPECT_EQ(run(2, -1, 1e-5), run(1, 0, 1e-5));  // the default seed is 0
-  EXPECT_EQ(run(2, 7, 0.0), run(1, -1, 0.0));    // kT = 0: no noise at all
-  EXPECT_NE(run(1, 7, 0.0), a1);
+  for (bool meshes : {false, true}) {
+    const auto a1 = run(1, 7, 1e-5, meshes), a2 = run(2, 7, 1e-5, meshes),
+               b = run(1, 8, 1e-5, meshes);
+    EXPECT_EQ(a1, a2) << (meshes ? "with meshes" : "");
+    EXPECT_NE(a1, b);
+    EXPECT_EQ(run(2, -1, 1e-5, meshes), run(1, 0, 1e-5, meshes));  // the default seed is 0
+    EXPECT_EQ(run(2, 7, 0.0, meshes), run(1, -1, 0.0, meshes));    // kT = 0: no noise at all
+    EXPECT_NE(run(1, 7, 0.0, meshes), a1);
+  }
 }
 
 // Marker points with friction Γ and no mass, in a fluctuating fluid: each step moves
