@@ -224,6 +224,17 @@ TEST(Thermal, NumbersDependOnSeedStepAndCellAlone) {
   }
 }
 
+// 8 marker points spread over a 12³ box, with friction Γ.
+int32_t marker_points(Sim& s, double gamma) {
+  std::vector<double> x0;
+  for (int i = 0; i < 8; ++i)
+    for (int a = 0; a < 3; ++a) x0.push_back(1.3 + 1.37 * double((i * 3 + a * 5) % 8));
+  int32_t id = 0;
+  EXPECT_EQ(lbib_mesh_add(s, x0.data(), 8, nullptr, 0, &id), LBIB_OK);
+  EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, gamma), LBIB_OK);
+  return id;
+}
+
 // Marker points with friction Γ and no mass, in a fluctuating fluid: each step moves
 // a node by u + (F_f)/Γ (eq. 6.19), F_f of variance 2 kT Γ: the steps' variance is
 // 2 kT/Γ per component, plus the fluid velocity's (about kT Σδ², here 1e-3 of it).
@@ -234,12 +245,7 @@ TEST(Thermal, MasslessNodesDiffuseWithKTOverFriction) {
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, kT));
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_SEED, 3));
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1));
-  std::vector<double> x0;
-  for (int i = 0; i < 8; ++i)
-    for (int a = 0; a < 3; ++a) x0.push_back(1.3 + 1.37 * double((i * 3 + a * 5) % 8));
-  int32_t id = 0;
-  LBIB_ASSERT_OK(lbib_mesh_add(s, x0.data(), 8, nullptr, 0, &id));
-  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, gamma));
+  const int32_t id = marker_points(s, gamma);
   // (A step moves a node by ~0.14 per component, above the default node-speed guard
   // of 0.2 per step now and then: that guard is meant for forces, not Brownian steps.)
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 10.0));
@@ -273,12 +279,7 @@ TEST(Thermal, MassiveNodesHoldTheUpdatesEquipartition) {
   Sim s(n, n, n);
   LBIB_ASSERT_OK(lbib_sim_set_real(s, LBIB_OPT_TEMPERATURE, kT));
   LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1));
-  std::vector<double> x0;
-  for (int i = 0; i < 8; ++i)
-    for (int a = 0; a < 3; ++a) x0.push_back(1.3 + 1.37 * double((i * 3 + a * 5) % 8));
-  int32_t id = 0;
-  LBIB_ASSERT_OK(lbib_mesh_add(s, x0.data(), 8, nullptr, 0, &id));
-  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, gamma));
+  const int32_t id = marker_points(s, gamma);
   LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, mass));
   LBIB_ASSERT_OK(lbib_sim_step(s, 300));
   // Batches of 50 samples 10 steps apart: the velocity forgets itself in m/Γ = 10
