@@ -67,4 +67,18 @@ class Sim {
   lbib_sim* h_ = nullptr;
 };
 
+// Trips the node-speed guard on the next step of a simulation whose last good
+// check was at step `good`, and checks that the step returns there; then steps once
+// more with the default limit (step `good` again). The state after must be the one
+// of a run that never tripped (the callers compare).
+inline void trip_and_roll_back(lbib_sim* s, int64_t good) {
+  EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 1e-12), LBIB_OK);
+  EXPECT_EQ(lbib_sim_step(s, 1), LBIB_EUNSTABLE);
+  int64_t step = 0;
+  EXPECT_EQ(lbib_sim_get_step(s, &step), LBIB_OK);
+  EXPECT_EQ(step, good) << "rolled back to the last good check";
+  EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 0.2), LBIB_OK);
+  EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK);
+}
+
 }  // namespace lbib_test

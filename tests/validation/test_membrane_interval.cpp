@@ -266,15 +266,7 @@ TEST(MembraneInterval, RollbackKeepsTheHold) {
     const int32_t id = relaxing_capsule(s, 5e-3, 4);
     EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 6), LBIB_OK);
     EXPECT_EQ(lbib_sim_step(s, 7), LBIB_OK);  // good state at step 6 (held since step 4)
-    if (trip) {
-      EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 1e-12), LBIB_OK);
-      EXPECT_EQ(lbib_sim_step(s, 1), LBIB_EUNSTABLE);
-      int64_t step = 0;
-      EXPECT_EQ(lbib_sim_get_step(s, &step), LBIB_OK);
-      EXPECT_EQ(step, 6) << "rolled back to the last good check";
-      EXPECT_EQ(lbib_sim_set_real(s, LBIB_OPT_GUARD_MAX_NODE_SPEED, 0.2), LBIB_OK);
-      EXPECT_EQ(lbib_sim_step(s, 1), LBIB_OK);  // step 6 again
-    }
+    if (trip) lbib_test::trip_and_roll_back(s, 6);
     EXPECT_EQ(lbib_sim_step(s, 8), LBIB_OK);
     return positions(s, id);
   };
