@@ -82,6 +82,11 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
   o << ", " << (precision == LBIB_PRECISION_FLOAT ? "float" : "double") << " populations";
   if (threads > 0) o << ", " << threads << " threads";
   if (balance == 0) o << ", even split of the planes";
+  double kT = 0;
+  int64_t seed = 0;
+  lbib_sim_get_real(sim, LBIB_OPT_TEMPERATURE, &kT);
+  lbib_sim_get_int(sim, LBIB_OPT_SEED, &seed);
+  if (kT > 0) o << ", thermal kT " << num(kT) << " (seed " << seed << ")";
   o << "\n";
 
   std::string walls;
@@ -167,6 +172,8 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
     if (e.u_max) row("u_max (estimate)", *e.u_max, dx / dt, "m/s");
     if (sc.body_force)
       row("body force density", norm3(sc.body_force->data()), rho * dx / (dt * dt), "N/m^3");
+    if (sc.temperature && *sc.temperature > 0)  // an energy: rho dx^3 (dx/dt)^2
+      row("kT", *sc.temperature, rho * std::pow(dx, 5) / (dt * dt), "J");
     for (std::size_t i = 0; i < sc.meshes.size(); ++i) {
       const auto& ms = sc.meshes[i];
       const auto& mi = b.meshes[i];
