@@ -96,6 +96,29 @@ def test_temperature_by_name_and_mrt_refused():
         assert sim.get_option("collision") == lbib.LBIB_COLLISION_TRT
 
 
+def test_units_convert_as_the_cli_does():
+    """lbib.Units: the factors of `lbib run`'s report (docs/scenes.md), tau from a
+    viscosity and back, round trips, refusals."""
+    u = lbib.Units(dx=1e-6, dt=1e-7, rho=1000.0)
+    assert math.isclose(u.tau(1e-6), 0.8, rel_tol=1e-12)  # water at 1 um, 0.1 us
+    assert math.isclose(u.viscosity(0.8), 1e-6, rel_tol=1e-12)
+    for kind, lat, si in [("energy", 1e-6, 1e-19), ("friction", 2.0, 2e-8), ("mass", 0.1, 1e-16),
+                          ("kT", 1e-6, 1e-19), ("ks", 5e-3, 5e-3 * 1e3 * 1e-18 / 1e-14),
+                          ("kb", 1e-3, 1e-3 * 1e3 * 1e-30 / 1e-14), ("kv", 1.0, 1e3 * 1e-12 / 1e-14),
+                          ("velocity", 1e-4, 1e-3), ("force_density", 1e-6, 1e-6 * 1e3 * 1e-6 / 1e-14),
+                          ("force", 1e-4, 1e-4 * 1e3 * 1e-24 / 1e-14), ("density", 1.0, 1000.0),
+                          ("shear_rate", 1e-3, 1e4), ("length", 16, 1.6e-5), ("time", 20, 2e-6)]:
+        assert math.isclose(u.to_si(kind, lat), si, rel_tol=1e-12), kind
+        assert math.isclose(u.to_lattice(kind, si), lat, rel_tol=1e-12), kind
+    for bad in [dict(dx=0, dt=1), dict(dx=1, dt=-1), dict(dx=1, dt=1, rho=math.nan), dict(dx=math.inf, dt=1)]:
+        with pytest.raises(ValueError):
+            lbib.Units(**bad)
+    with pytest.raises(ValueError):
+        u.factor("colour")
+    with pytest.raises(ValueError):
+        u.viscosity(0.5)
+
+
 def test_tethered_sphere_holds_the_body_force():
     """Steady state: the tethers hold the sphere against the whole drive, sum(F) = -g V;
     Hasimoto's drag of a cubic array gives a hydrodynamic radius within one spacing."""

@@ -15,13 +15,15 @@ Fields are NumPy arrays in the library's layout: (nz, ny, nx, 3) for vectors and
 Failed calls raise a subclass of LbibError (`.status`, message of lbib_last_error()).
 The library is found through LBIB_LIBRARY, next to the package, on the system path,
 or in the source checkout's build tree (see lbib._capi). `lbib.capi` is the low
-layer: every C function with its argtypes declared.
+layer: every C function with its argtypes declared. `lbib.Units(dx, dt, rho)`
+converts between the ABI's lattice units and SI.
 """
 from ._capi import *  # noqa: F401,F403  (the LBIB_* constants)
 from ._capi import (ERRORS, FileFormatError, FileIOError, InternalError, InvalidArgumentError, LbibError,
                     NotSupportedError, OutOfMemoryError, StaleViewError, StateError, UnstableError, capi,
                     find_library, last_error, status_string)
 from ._sim import FIELDS, MESH_KEYS, MODELS, OPTIONS, REPORTS, Mesh, Sim, View
+from ._units import Units
 
 __version__ = capi.lbib_version_string().decode()
 
@@ -38,4 +40,4 @@ def abi_version():
 __all__ = ["Sim", "Mesh", "View", "LbibError", "InvalidArgumentError", "OutOfMemoryError", "StateError",
            "FileIOError", "UnstableError", "NotSupportedError", "FileFormatError", "InternalError",
            "StaleViewError", "ERRORS", "capi", "find_library", "last_error", "status_string", "version",
-           "abi_version", "FIELDS", "MESH_KEYS", "MODELS", "OPTIONS", "REPORTS"]
+           "abi_version", "FIELDS", "MESH_KEYS", "MODELS", "OPTIONS", "REPORTS", "Units"]
