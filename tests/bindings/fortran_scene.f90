@@ -299,6 +299,12 @@ contains
 
     call refused(lbib_sim_set_real(sim%handle, LBIB_OPT_TAU, 0.5d0), LBIB_EINVAL, "lbib_sim_set_real", "tau")
     call refused(lbib_sim_set_real(sim%handle, LBIB_OPT_TAU, nan), LBIB_EINVAL, "lbib_sim_set_real", "tau")
+    call refused(lbib_sim_set_real(sim%handle, LBIB_OPT_TEMPERATURE, -1d-5), LBIB_EINVAL, "lbib_sim_set_real", &
+                 "TEMPERATURE")
+    call refused(lbib_mesh_set_real(sim%handle, id, LBIB_MESH_FRICTION, 0d0), LBIB_EINVAL, "lbib_mesh_set_real", &
+                 "FRICTION")
+    call refused(lbib_mesh_set_real(sim%handle, id, LBIB_MESH_NODE_MASS, -1d0), LBIB_EINVAL, "lbib_mesh_set_real", &
+                 "NODE_MASS")
     call refused(lbib_sim_set_boundary(sim%handle, LBIB_FACE_XMIN, LBIB_BC_WALL), LBIB_ESTATE, &
                  "lbib_sim_set_boundary", "first step")
     call refused(lbib_mesh_copy_positions(sim%handle, 999_c_int32_t, pts, 6_c_int64_t), LBIB_EINVAL, &
