@@ -4,7 +4,8 @@
 using Test
 using LBIB
 using LBIB: LBIB_OK, LBIB_EINVAL, LBIB_ESTATE, LBIB_EIO, LBIB_EFORMAT, LBIB_EUNSTABLE, LBIB_ENOMEM,
-            LBIB_FIELD_VELOCITY, LBIB_STENCIL_PHI4, LBIB_MODEL_TETHER, LBIB_COLLISION_TRT
+            LBIB_FIELD_VELOCITY, LBIB_STENCIL_PHI4, LBIB_MODEL_TETHER, LBIB_COLLISION_TRT, LBIB_ENOTSUP,
+            LBIB_COLLISION_MRT
 
 function expect_error(f, status, words...)
     err = try
@@ -137,7 +138,17 @@ end
             expect_error(() -> load_mesh!(sim, bad), LBIB_EFORMAT, "bad.off")
             expect_error(() -> load_checkpoint("no/such/file.ckpt"), LBIB_EIO)
             expect_error(() -> set_option!(sim, :no_such_option, 1), LBIB_EINVAL, "LBIB_OPT_NO_SUCH_OPTION")
+            expect_error(() -> set_option!(sim, :temperature, -1e-5), LBIB_EINVAL, "TEMPERATURE")
+            expect_error(() -> set_mesh!(sim, id, :friction, 0.0), LBIB_EINVAL, "FRICTION")
+            expect_error(() -> set_mesh!(sim, id, :node_mass, -1.0), LBIB_EINVAL, "NODE_MASS")
+            @test get_mesh(sim, id, :friction) == Inf && get_mesh(sim, id, :node_mass) == 0.0
             @test generation(sim) == g && step_count(sim) == 3
+        end
+        Sim(8, 8, 8) do sim  # a temperature, then MRT: refused, the collision stays TRT
+            set_option!(sim, :temperature, 1e-5)
+            @test get_option(sim, :temperature) == 1e-5
+            expect_error(() -> set_option!(sim, :collision, LBIB_COLLISION_MRT), LBIB_ENOTSUP, "MRT")
+            @test get_option(sim, :collision) == LBIB_COLLISION_TRT
         end
         Sim(8, 8, 8) do sim
             id = add_mesh!(sim, reshape([4.0, 4.0, 4.0], 3, 1))
