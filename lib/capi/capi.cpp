@@ -68,9 +68,7 @@ int32_t lbib_sim_set_int(lbib_sim* sim, int32_t key, int64_t value) {
         s.set_stencil(static_cast<lbib::ibm::Stencil>(value));
         break;
       case LBIB_OPT_NUM_THREADS: s.set_threads(value); break;
-      case LBIB_OPT_SEED:
-        s.set_seed(value);
-        break;
+      case LBIB_OPT_SEED: s.set_seed(value); break;
       case LBIB_OPT_PRECISION: s.set_precision(value); break;
       case LBIB_OPT_MEMBRANE_INTERVAL: s.set_membrane_interval(value); break;
       case LBIB_OPT_SLAB_BALANCE:
@@ -98,9 +96,7 @@ int32_t lbib_sim_set_real(lbib_sim* sim, int32_t key, double value) {
     switch (key) {
       case LBIB_OPT_TAU: s.set_tau(value); break;
       case LBIB_OPT_TRT_MAGIC: s.set_magic(value); break;
-      case LBIB_OPT_TEMPERATURE:
-        s.set_temperature(value);
-        break;
+      case LBIB_OPT_TEMPERATURE: s.set_temperature(value); break;
       case LBIB_OPT_GUARD_MAX_MACH:
       case LBIB_OPT_GUARD_DENSITY_MIN:
       case LBIB_OPT_GUARD_DENSITY_MAX:
@@ -130,9 +126,7 @@ int32_t lbib_sim_get_int(const lbib_sim* sim, int32_t key, int64_t* out) {
       case LBIB_OPT_COLLISION: *out = static_cast<int64_t>(s.relaxation().collision); break;
       case LBIB_OPT_STENCIL: *out = static_cast<int64_t>(s.stencil()); break;
       case LBIB_OPT_NUM_THREADS: *out = s.threads(); break;
-      case LBIB_OPT_SEED:
-        *out = int64_t(s.relaxation().seed);
-        break;
+      case LBIB_OPT_SEED: *out = int64_t(s.relaxation().seed); break;
       case LBIB_OPT_PRECISION: *out = s.single_precision() ? LBIB_PRECISION_FLOAT : LBIB_PRECISION_DOUBLE; break;
       case LBIB_OPT_VTK_FLOAT64: *out = s.vtk_float64() ? 1 : 0; break;
       case LBIB_OPT_VTK_COMPRESS: *out = s.vtk_compress() ? 1 : 0; break;
@@ -152,9 +146,7 @@ int32_t lbib_sim_get_real(const lbib_sim* sim, int32_t key, double* out) {
     switch (key) {
       case LBIB_OPT_TAU: *out = s.relaxation().tau; break;
       case LBIB_OPT_TRT_MAGIC: *out = s.relaxation().magic; break;
-      case LBIB_OPT_TEMPERATURE:
-        *out = s.relaxation().kT;
-        break;
+      case LBIB_OPT_TEMPERATURE: *out = s.relaxation().kT; break;
       case LBIB_OPT_GUARD_MAX_MACH: *out = s.guard().max_mach; break;
       case LBIB_OPT_GUARD_DENSITY_MIN: *out = s.guard().density_min; break;
       case LBIB_OPT_GUARD_DENSITY_MAX: *out = s.guard().density_max; break;

@@ -264,10 +264,11 @@ struct ThermalRow {
   double ap = 0.0, am = 0.0;  // √(μ λ(2 − λ)) for the even and the odd modes
 };
 
-inline ThermalRow thermal_row(const Relaxation& r, uint64_t cells) {
+// (The rates are the collision's own, ω+ and ω- of its coefficients.)
+template <class Real>
+ThermalRow thermal_row(const Relaxation& r, const Coeffs<Real>& k, uint64_t cells) {
   ThermalRow t;
-  const double lp = 1.0 / r.tau, lm = r.collision == Collision::TRT ? kernel::trt_odd_rate(r) : lp;
-  const double mu = 3.0 * r.kT;
+  const double lp = double(k.wp), lm = double(k.wm), mu = 3.0 * r.kT;
   t.ap = std::sqrt(mu * lp * (2.0 - lp));
   t.am = std::sqrt(mu * lm * (2.0 - lm));
   t.start = noise::stream_start(r.seed, noise::kFluidStream);
@@ -287,15 +288,14 @@ void thermal_noise_row(const ThermalRow& t, uint64_t cell0, int64_t n, Real* __r
   const uint64_t base = (t.step * t.cells + cell0) * uint64_t(H);
   unroll<H>([&](auto Hc) {
     constexpr int h = decltype(Hc)::value, q0 = 2 * h, q1 = 2 * h + 1;
-    const double s0 = std::sqrt(w[q0]), s1 = q1 < Q ? std::sqrt(w[q1 < Q ? q1 : 0]) : 0.0;
+    const double s0 = std::sqrt(w[q0]);
     Real* __restrict o0 = out + q0 * stride;
-    Real* __restrict o1 = out + (q1 < Q ? q1 : Q) * stride;  // (row Q: scratch past the 19)
 #pragma GCC ivdep
     for (int64_t x = 0; x < n; ++x) {
       double a, b;
       noise::unit_pair(t.start, base + uint64_t(x) * uint64_t(H) + h, a, b);
       o0[x] = Real(s0 * a);
-      o1[x] = Real(s1 * b);
+      if constexpr (q1 < Q) out[q1 * stride + x] = Real(std::sqrt(w[q1]) * b);
     }
   });
   const Real ap = Real(t.ap), am = Real(t.am);
@@ -944,7 +944,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
   const int64_t G = gr.ghost_cells();
   const int64_t nx = gr.nx, ny = gr.ny, nz = gr.nz, rows = ny * nz;
   const Coeffs<Real> k = kernel::coeffs<Real>(relax);
-  const ThermalRow trow = Thermal ? thermal_row(relax, uint64_t(gr.cells())) : ThermalRow{};
+  const ThermalRow trow = Thermal ? thermal_row(relax, k, uint64_t(gr.cells())) : ThermalRow{};
   (void)trow;
   Real* const A = f_.data();
   Real* const T = xwall_.data();  // the x walls' values (xwall_live_: step() makes sure)
@@ -986,7 +986,7 @@ bool Fluid<Real>::step_impl(const Relaxation& relax, const double* force, const 
     // after the block's kernels read them), nx per row.
     std::vector<Real> rho_blk(static_cast<size_t>(kRowBlock * nx));
     // Thermal: the noise of the run in progress, Q rows of nstride indexed by x, and
-    // row Q scratch (lines of whole cache lines).
+    // row Q for the cells' √ρ (lines of whole cache lines).
     constexpr int64_t VL = 64 / int64_t(sizeof(Real));
     const int64_t nstride = Thermal ? (nx + VL - 1) / VL * VL : 0;
     std::vector<Real> noise(static_cast<size_t>(Thermal ? (Q + 1) * nstride : 0), Real(0));

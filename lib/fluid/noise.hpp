@@ -24,21 +24,23 @@ inline uint64_t stream_start(uint64_t seed, uint64_t stream) {
   return splitmix64(seed ^ splitmix64(stream));
 }
 
+inline constexpr uint64_t kGamma = 0x9e3779b97f4a7c15ULL;  // SplitMix64's increment
+inline constexpr double kSqrt12 = 3.4641016151377545870548926830117;
+
+// The 64-bit output at `counter` of the stream that starts at `start`.
+inline uint64_t bits(uint64_t start, uint64_t counter) { return splitmix64(start + counter * kGamma); }
+
 // Number `counter` of the stream: uniform on [−√3, √3), mean 0, variance 1.
 inline double unit(uint64_t start, uint64_t counter) {
-  constexpr uint64_t gamma = 0x9e3779b97f4a7c15ULL;  // SplitMix64's increment
-  const uint64_t h = splitmix64(start + counter * gamma);
-  return (double(h >> 11) * 0x1.0p-53 - 0.5) * 3.4641016151377545870548926830117;  // √12
+  return (double(bits(start, counter) >> 11) * 0x1.0p-53 - 0.5) * kSqrt12;
 }
 
 // Two numbers of the stream from the two halves of one 64-bit output at `counter`:
 // each on the grid of 2^32 points (k + 1/2) 2^−32 √12 − √3 (mean 0, variance
 // 1 − 2^−64).
 inline void unit_pair(uint64_t start, uint64_t counter, double& a, double& b) {
-  constexpr uint64_t gamma = 0x9e3779b97f4a7c15ULL;
-  const uint64_t h = splitmix64(start + counter * gamma);
-  constexpr double scale = 0x1.0p-32 * 3.4641016151377545870548926830117,
-                   shift = 0.5 * 3.4641016151377545870548926830117;
+  const uint64_t h = bits(start, counter);
+  constexpr double scale = 0x1.0p-32 * kSqrt12, shift = 0.5 * kSqrt12;
   a = (double(uint32_t(h)) + 0.5) * scale - shift;
   b = (double(uint32_t(h >> 32)) + 0.5) * scale - shift;
 }

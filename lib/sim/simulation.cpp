@@ -65,11 +65,9 @@ void Simulation::set_tau(double tau) {
 // MRT and a temperature exclude each other (either order).
 void Simulation::refuse_thermal_mrt() {
   fail(LBIB_ENOTSUP,
-       "MRT with thermal fluctuations (LBIB_OPT_TEMPERATURE > 0) is not supported: the noise needs "
-       "BGK or "
-       "TRT, whose modes relax alike within each parity (d'Humieres' MRT basis is not orthogonal "
-       "in the "
-       "weights' metric, docs/design.md)");
+       "MRT with thermal fluctuations (LBIB_OPT_TEMPERATURE > 0) is not supported: the noise "
+       "needs BGK or TRT, whose modes relax alike within each parity (d'Humieres' MRT basis is "
+       "not orthogonal in the weights' metric, docs/design.md)");
 }
 
 void Simulation::set_collision(fluid::Collision c) {
@@ -796,10 +794,8 @@ double Simulation::get_mesh_real(int32_t id, int key) const {
   };
   switch (key) {
     case LBIB_MESH_K_TETHER: return m.k_tether;
-    case LBIB_MESH_FRICTION:
-      return m.friction;
-    case LBIB_MESH_NODE_MASS:
-      return m.node_mass;
+    case LBIB_MESH_FRICTION: return m.friction;
+    case LBIB_MESH_NODE_MASS: return m.node_mass;
     case LBIB_MESH_KS: return mod.ks;
     case LBIB_MESH_KALPHA: return mod.kalpha;
     case LBIB_MESH_KB: return mod.kb;

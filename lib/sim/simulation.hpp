@@ -24,10 +24,10 @@ namespace lbib::sim {
 
 enum class Model : int { None = 0, Tether = 1, Skalak = 2, NeoHookean = 3 };
 
-// One immersed mesh: Lagrangian nodes, their forces and velocities.
 // Smallest LBIB_MESH_FRICTION (its inverse, the mobility, stays finite).
 inline constexpr double kMinFriction = 1e-300;
 
+// One immersed mesh: Lagrangian nodes, their forces and velocities.
 struct Mesh {
   std::vector<double> x;         // positions, 3 per node (continuous: never wrapped)
   std::vector<double> v;         // node velocities of the last step (eq. 6.6)
