@@ -480,6 +480,15 @@ module lbib
       integer(c_int32_t) :: r
     end function lbib_mesh_set_positions
 
+    function lbib_mesh_set_velocities(sim, id, v, length) bind(c, name="lbib_mesh_set_velocities") result(r)
+      import :: c_int32_t, c_int64_t, c_double, c_ptr
+      type(c_ptr), value :: sim
+      integer(c_int32_t), value :: id
+      real(c_double), intent(in) :: v(*)
+      integer(c_int64_t), value :: length
+      integer(c_int32_t) :: r
+    end function lbib_mesh_set_velocities
+
     function lbib_mesh_set_anchors(sim, id, xyz, length) bind(c, name="lbib_mesh_set_anchors") result(r)
       import :: c_int32_t, c_int64_t, c_double, c_ptr
       type(c_ptr), value :: sim

@@ -241,7 +241,8 @@ enum lbib_mesh_key {
     LBIB_MESH_NODE_MASS = 30   /* real: mass m >= 0 of each node (default 0). With Γ = +inf too a
                                   mass > 0 takes its momentum from the fluid (one step late: a
                                   stability limit on m, docs/design.md). lbib_mesh_set_positions
-                                  keeps the nodes' velocities and that momentum */
+                                  keeps the nodes' velocities and that momentum;
+                                  lbib_mesh_set_velocities sets the velocities */
 };
 
 enum lbib_model {
@@ -480,6 +481,16 @@ LBIB_API int32_t lbib_mesh_set_forces(lbib_sim *sim, int32_t id, const double *f
  * support). The reference shape and tether anchors are not moved.
  * Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_mesh_set_positions(lbib_sim *sim, int32_t id, const double *xyz, int64_t len);
+
+/* Sets the velocities v(t) of the nodes [in], 3*nverts finite doubles: the initial
+ * condition of nodes with mass (LBIB_MESH_NODE_MASS > 0), whose update starts from
+ * them (docs/design.md), e.g. a particle launched into the fluid. The momentum
+ * m (v − v_before) the call gives the nodes is the host's: the fluid receives it
+ * through the nodes' reaction as they slow down. Massless nodes have no velocity of
+ * their own (the next step's follows from the fluid and the forces alone): for them
+ * the call is refused. Returns LBIB_OK, LBIB_EINVAL (NaN/inf names the node; a mesh
+ * without node mass). */
+LBIB_API int32_t lbib_mesh_set_velocities(lbib_sim *sim, int32_t id, const double *v, int64_t len);
 
 /* Moves the tether anchors (LBIB_MODEL_TETHER) to xyz [in], 3*nverts finite
  * doubles: how a host drives a rigid obstacle along a prescribed path.

@@ -120,6 +120,10 @@ int32_t lbib_mesh_set_positions(lbib_sim* sim, int32_t id, const double* xyz, in
   return guarded("lbib_mesh_set_positions", [&] { live_mut(sim).set_mesh_positions(id, xyz, len); });
 }
 
+int32_t lbib_mesh_set_velocities(lbib_sim* sim, int32_t id, const double* v, int64_t len) {
+  return guarded("lbib_mesh_set_velocities", [&] { live_mut(sim).set_mesh_velocities(id, v, len); });
+}
+
 int32_t lbib_mesh_set_anchors(lbib_sim* sim, int32_t id, const double* xyz, int64_t len) {
   return guarded("lbib_mesh_set_anchors", [&] { live_mut(sim).set_mesh_anchors(id, xyz, len); });
 }

@@ -884,6 +884,24 @@ void Simulation::set_mesh_positions(int32_t id, const double* x, int64_t len) {
   touch();
 }
 
+// The velocities v(t) that the viscous update of massive nodes starts from (for
+// massless nodes v(t) is not state: v(t+1) = u + (F + F_f)/Γ). The reaction the
+// nodes still owe from the last step is kept: it was momentum the fluid lent them.
+void Simulation::set_mesh_velocities(int32_t id, const double* v, int64_t len) {
+  Mesh& m = mesh_mut(id);
+  if (!v) fail(LBIB_EINVAL, "mesh ", id, ": velocity buffer is NULL");
+  check_length("velocity buffer", len, 3 * m.nodes());
+  if (!(m.node_mass > 0.0))
+    fail(LBIB_EINVAL, "mesh ", id,
+         ": its nodes have no mass (LBIB_MESH_NODE_MASS = 0), so no velocity of their own: the next step's "
+         "follows from the fluid and the forces");
+  for (int64_t i = 0; i < m.nodes(); ++i)
+    if (!finite3(v + 3 * i)) fail(LBIB_EINVAL, "mesh ", id, " node ", i, ": velocity is not finite");
+  host_changed_state();
+  m.v.assign(v, v + len);
+  touch();
+}
+
 void Simulation::set_mesh_anchors(int32_t id, const double* x, int64_t len) {
   Mesh& m = mesh_mut(id);
   if (!x) fail(LBIB_EINVAL, "mesh ", id, ": anchor buffer is NULL");

@@ -163,6 +163,7 @@ class Simulation {
   double get_mesh_real(int32_t id, int key) const;
   void set_mesh_forces(int32_t id, const double* f, int64_t len);
   void set_mesh_positions(int32_t id, const double* x, int64_t len);
+  void set_mesh_velocities(int32_t id, const double* v, int64_t len);
   void set_mesh_anchors(int32_t id, const double* x, int64_t len);
   void set_mesh_reference(int32_t id, const double* x, int64_t len);
   // Model forces at the current positions (no host forces), into dst (3 per node).

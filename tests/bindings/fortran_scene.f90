@@ -446,6 +446,13 @@ contains
     call check(st == LBIB_OK .and. all(abs(f - 1d-6) < 1d-15), &
                "node forces = host forces under MODEL_NONE")
     call check(lbib_mesh_copy_velocities(sim%handle, sphere, f, 3 * nv) == LBIB_OK, "velocities")
+    call refused(lbib_mesh_set_velocities(sim%handle, sphere, f, 3 * nv), LBIB_EINVAL, &
+                 "lbib_mesh_set_velocities", "no mass")
+    call check(lbib_mesh_set_real(sim%handle, sphere, LBIB_MESH_NODE_MASS, 0.5d0) == LBIB_OK, "node mass")
+    f = 1d-3
+    call check(lbib_mesh_set_velocities(sim%handle, sphere, f, 3 * nv) == LBIB_OK, "set velocities")
+    st = lbib_mesh_copy_velocities(sim%handle, sphere, x, 3 * nv)
+    call check(st == LBIB_OK .and. all(x == 1d-3), "velocities as set")
     st = lbib_mesh_eval_forces(sim%handle, sphere, f, 3 * nv)
     call check(st == LBIB_OK .and. all(f == 0), &
                "no model forces under MODEL_NONE")

@@ -83,6 +83,20 @@ def test_viscous_coupling_keys_by_name_and_momentum():
         assert np.abs(m * (v - vprev)).max() > 1e-3 * np.abs(f).max()  # the reaction term matters
 
 
+def test_launched_particle_first_step():
+    """velocities = ... sets a massive node's v(t); in the first step the fluid is at
+    rest, so the implicit drag gives v(1) = m v0 / (m + friction)."""
+    v0 = np.array([[0.01, -0.004, 0.002]])
+    with lbib.Sim((8, 8, 8)) as sim:
+        mesh = sim.add_mesh([[3.3, 4.6, 2.8]])
+        mesh.set("friction", 0.5)
+        mesh.set("node_mass", 0.5)
+        mesh.velocities = v0
+        np.testing.assert_array_equal(mesh.velocities, v0)
+        sim.step()
+        np.testing.assert_allclose(mesh.velocities, 0.5 * v0, rtol=1e-15)
+
+
 def test_temperature_by_name_and_mrt_refused():
     """kT and seed by name; a fluctuating fluid moves; MRT with noise is NotSupportedError."""
     with lbib.Sim((8, 8, 8), temperature=1e-5, seed=5) as sim:
@@ -396,6 +410,8 @@ REFUSALS = [
     ("negative temperature", lambda s, m: s.set_option("temperature", -1e-5), lbib.InvalidArgumentError,
      ["TEMPERATURE"]),
     ("infinite node mass", lambda s, m: m.set("node_mass", math.inf), lbib.InvalidArgumentError, ["NODE_MASS"]),
+    ("velocities of massless nodes", lambda s, m: setattr(m, "velocities", np.zeros((2, 3))),
+     lbib.InvalidArgumentError, ["lbib_mesh_set_velocities", "no mass"]),
     ("elastic model on points", lambda s, m: setattr(m, "model", "skalak"), lbib.InvalidArgumentError,
      ["marker points"]),
     ("unknown mesh key", lambda s, m: m.get(999), lbib.InvalidArgumentError, ["999"]),

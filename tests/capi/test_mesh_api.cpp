@@ -48,13 +48,6 @@ void expect_same(const Snapshot& a, const Snapshot& b) {
   EXPECT_EQ(a.f, b.f);
 }
 
-#define EXPECT_REFUSED(call, status, words)                                   \
-  do {                                                                        \
-    EXPECT_EQ((call), (status)) << #call;                                     \
-    EXPECT_NE(std::string(lbib_last_error()).find(words), std::string::npos)  \
-        << #call << ": " << lbib_last_error();                                \
-  } while (0)
-
 TEST(MeshApi, RefusesBadInputAndChangesNothing) {
   Sim s(8, 8, 8);
   int32_t id = 0;
@@ -67,53 +60,53 @@ TEST(MeshApi, RefusesBadInputAndChangesNothing) {
   int32_t bad_tris[12];
   std::memcpy(bad_tris, kTetTris, sizeof bad_tris);
   bad_tris[7] = 812;
-  EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, bad_tris, 4, &other), LBIB_EINVAL, "triangle 2 references vertex 812");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, bad_tris, 4, &other), LBIB_EINVAL, "triangle 2 references vertex 812");
   bad_tris[7] = -1;
-  EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, bad_tris, 4, &other), LBIB_EINVAL, "vertex -1");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, bad_tris, 4, &other), LBIB_EINVAL, "vertex -1");
   double nan_x[12];
   std::memcpy(nan_x, kTet, sizeof nan_x);
   nan_x[4] = std::nan("");
-  EXPECT_REFUSED(lbib_mesh_add(s, nan_x, 4, kTetTris, 4, &other), LBIB_EINVAL, "vertex 1");
-  EXPECT_REFUSED(lbib_mesh_add(s, kTet, 0, kTetTris, 0, &other), LBIB_EINVAL, "nverts");
-  EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, kTetTris, -1, &other), LBIB_EINVAL, "ntris");
-  EXPECT_REFUSED(lbib_mesh_add(s, nullptr, 4, kTetTris, 4, &other), LBIB_EINVAL, "xyz is NULL");
-  EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, nullptr, 4, &other), LBIB_EINVAL, "tris is NULL");
-  EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, kTetTris, 4, nullptr), LBIB_EINVAL, "out_id");
-  EXPECT_REFUSED(lbib_mesh_add(nullptr, kTet, 4, kTetTris, 4, &other), LBIB_EINVAL, "sim is NULL");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, nan_x, 4, kTetTris, 4, &other), LBIB_EINVAL, "vertex 1");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, kTet, 0, kTetTris, 0, &other), LBIB_EINVAL, "nverts");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, kTetTris, -1, &other), LBIB_EINVAL, "ntris");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, nullptr, 4, kTetTris, 4, &other), LBIB_EINVAL, "xyz is NULL");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, nullptr, 4, &other), LBIB_EINVAL, "tris is NULL");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, kTet, 4, kTetTris, 4, nullptr), LBIB_EINVAL, "out_id");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(nullptr, kTet, 4, kTetTris, 4, &other), LBIB_EINVAL, "sim is NULL");
   EXPECT_EQ(other, -7);
 
   std::vector<double> f(12, 1e-5);
   f[7] = std::nan("");
-  EXPECT_REFUSED(lbib_mesh_set_forces(s, id, f.data(), 12), LBIB_EINVAL, "node 2");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_forces(s, id, f.data(), 12), LBIB_EINVAL, "node 2");
   f[7] = INFINITY;
-  EXPECT_REFUSED(lbib_mesh_set_forces(s, id, f.data(), 12), LBIB_EINVAL, "not finite");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_forces(s, id, f.data(), 12), LBIB_EINVAL, "not finite");
   f[7] = 0;
-  EXPECT_REFUSED(lbib_mesh_set_forces(s, id, f.data(), 11), LBIB_EINVAL, "length must be 12");
-  EXPECT_REFUSED(lbib_mesh_set_forces(s, id + 100, f.data(), 12), LBIB_EINVAL, "no mesh with id");
-  EXPECT_REFUSED(lbib_mesh_set_forces(s, id, nullptr, 12), LBIB_EINVAL, "NULL");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_forces(s, id, f.data(), 11), LBIB_EINVAL, "length must be 12");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_forces(s, id + 100, f.data(), 12), LBIB_EINVAL, "no mesh with id");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_forces(s, id, nullptr, 12), LBIB_EINVAL, "NULL");
 
   std::vector<double> x(kTet, kTet + 12);
   x[0] = 50.0;  // beyond every periodic image? No: periodic, so wraps — use NaN instead
   x[0] = std::nan("");
-  EXPECT_REFUSED(lbib_mesh_set_positions(s, id, x.data(), 12), LBIB_EINVAL, "node 0");
-  EXPECT_REFUSED(lbib_mesh_set_positions(s, id, x.data(), 9), LBIB_EINVAL, "length");
-  EXPECT_REFUSED(lbib_mesh_set_anchors(s, id, x.data(), 12), LBIB_EINVAL, "anchor is not finite");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_positions(s, id, x.data(), 12), LBIB_EINVAL, "node 0");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_positions(s, id, x.data(), 9), LBIB_EINVAL, "length");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_anchors(s, id, x.data(), 12), LBIB_EINVAL, "anchor is not finite");
 
   std::vector<double> out(12);
-  EXPECT_REFUSED(lbib_mesh_copy_positions(s, id, out.data(), 13), LBIB_EINVAL, "length");
-  EXPECT_REFUSED(lbib_mesh_copy_velocities(s, 999, out.data(), 12), LBIB_EINVAL, "no mesh with id 999");
-  EXPECT_REFUSED(lbib_mesh_copy_forces(s, id, nullptr, 12), LBIB_EINVAL, "NULL");
-  EXPECT_REFUSED(lbib_mesh_eval_forces(s, id, out.data(), 3), LBIB_EINVAL, "length");
-  EXPECT_REFUSED(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, 9), LBIB_EINVAL, "model");
-  EXPECT_REFUSED(lbib_mesh_set_int(s, id, 12345, 0), LBIB_EINVAL, "integer mesh key");
-  EXPECT_REFUSED(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, -1.0), LBIB_EINVAL, "K_TETHER");
-  EXPECT_REFUSED(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, std::nan("")), LBIB_EINVAL, "finite");
-  EXPECT_REFUSED(lbib_mesh_get_real(s, id, 9999, out.data()), LBIB_EINVAL, "key 9999");
-  EXPECT_REFUSED(lbib_mesh_remove(s, id + 1), LBIB_EINVAL, "no mesh");
+  LBIB_EXPECT_REFUSED(lbib_mesh_copy_positions(s, id, out.data(), 13), LBIB_EINVAL, "length");
+  LBIB_EXPECT_REFUSED(lbib_mesh_copy_velocities(s, 999, out.data(), 12), LBIB_EINVAL, "no mesh with id 999");
+  LBIB_EXPECT_REFUSED(lbib_mesh_copy_forces(s, id, nullptr, 12), LBIB_EINVAL, "NULL");
+  LBIB_EXPECT_REFUSED(lbib_mesh_eval_forces(s, id, out.data(), 3), LBIB_EINVAL, "length");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_int(s, id, LBIB_MESH_MODEL, 9), LBIB_EINVAL, "model");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_int(s, id, 12345, 0), LBIB_EINVAL, "integer mesh key");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, -1.0), LBIB_EINVAL, "K_TETHER");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_real(s, id, LBIB_MESH_K_TETHER, std::nan("")), LBIB_EINVAL, "finite");
+  LBIB_EXPECT_REFUSED(lbib_mesh_get_real(s, id, 9999, out.data()), LBIB_EINVAL, "key 9999");
+  LBIB_EXPECT_REFUSED(lbib_mesh_remove(s, id + 1), LBIB_EINVAL, "no mesh");
   int32_t ids[2];
-  EXPECT_REFUSED(lbib_mesh_get_ids(s, ids, 2), LBIB_EINVAL, "mesh count");
+  LBIB_EXPECT_REFUSED(lbib_mesh_get_ids(s, ids, 2), LBIB_EINVAL, "mesh count");
   int32_t tri_out[12];
-  EXPECT_REFUSED(lbib_mesh_copy_triangles(s, id, tri_out, 11), LBIB_EINVAL, "length");
+  LBIB_EXPECT_REFUSED(lbib_mesh_copy_triangles(s, id, tri_out, 11), LBIB_EINVAL, "length");
 
   expect_same(before, snap(s, id));
 }
@@ -123,7 +116,7 @@ TEST(MeshApi, NodeBeyondWallIsRefused) {
   ASSERT_EQ(lbib_sim_set_boundary(s, LBIB_FACE_ZMIN, LBIB_BC_WALL, nullptr), LBIB_OK);
   const double p[3] = {4.0, 4.0, -2.0};  // beyond the wall at z = -1/2
   int32_t id = 0;
-  EXPECT_REFUSED(lbib_mesh_add(s, p, 1, nullptr, 0, &id), LBIB_EINVAL, "beyond the wall ZMIN");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(s, p, 1, nullptr, 0, &id), LBIB_EINVAL, "beyond the wall ZMIN");
   // Inside a solid block: no fluid cell in the stencil.
   Sim solid(8, 8, 8);
   std::vector<uint8_t> mask(512, 0);
@@ -132,7 +125,7 @@ TEST(MeshApi, NodeBeyondWallIsRefused) {
       for (int x = 2; x < 7; ++x) mask[size_t(x + 8 * (y + 8 * z))] = 1;
   ASSERT_EQ(lbib_sim_set_solid(solid, mask.data(), 512), LBIB_OK);
   const double inside[3] = {4.2, 4.4, 4.6};
-  EXPECT_REFUSED(lbib_mesh_add(solid, inside, 1, nullptr, 0, &id), LBIB_EINVAL, "no fluid cell in its stencil");
+  LBIB_EXPECT_REFUSED(lbib_mesh_add(solid, inside, 1, nullptr, 0, &id), LBIB_EINVAL, "no fluid cell in its stencil");
   int64_t count = -1;
   lbib_mesh_count(s, &count);
   EXPECT_EQ(count, 0);
@@ -208,7 +201,7 @@ TEST(MeshApi, NonFiniteNodeForceStopsTheStep) {
   a[3 * 2 + 1] += 100.0;  // nodes 2 and 4: k·stretch = 1e309 = inf
   a[3 * 4 + 0] -= 100.0;
   ASSERT_EQ(lbib_mesh_set_anchors(s, id, a, 15), LBIB_OK);
-  EXPECT_REFUSED(lbib_sim_step(s, 1), LBIB_EUNSTABLE, "mesh " + std::to_string(id) + " node 2: non-finite force");
+  LBIB_EXPECT_REFUSED(lbib_sim_step(s, 1), LBIB_EUNSTABLE, "mesh " + std::to_string(id) + " node 2: non-finite force");
   int64_t step = -1;
   lbib_sim_get_step(s, &step);
   EXPECT_EQ(step, 0);

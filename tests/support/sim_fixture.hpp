@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "lbib/lbib.h"
@@ -14,6 +15,14 @@
   do {                                                                    \
     const int32_t lbib_st_ = (call);                                      \
     ASSERT_EQ(lbib_st_, LBIB_OK) << #call << ": " << lbib_last_error();   \
+  } while (0)
+
+// A call refused with `status` and a message (lbib_last_error) containing `words`.
+#define LBIB_EXPECT_REFUSED(call, status, words)                                \
+  do {                                                                        \
+    EXPECT_EQ((call), (status)) << #call;                                     \
+    EXPECT_NE(std::string(lbib_last_error()).find(words), std::string::npos)  \
+        << #call << ": " << lbib_last_error();                                \
   } while (0)
 
 namespace lbib_test {

@@ -6,7 +6,9 @@
 //   the fluid one step late and is counted while in flight);
 // - a heavy, weakly coupled particle relaxes to its drift velocity F/Γ as the
 //   implicit scheme says, within the bound that the fluid's own motion sets;
-// - too heavy nodes on a stiff coupling are reported as unstable, not stepped on.
+// - too heavy nodes on a stiff coupling are reported as unstable, not stepped on;
+// - a particle launched by the host (lbib_mesh_set_velocities) shares exactly its
+//   momentum with the fluid and ends moving with it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -279,6 +281,101 @@ TEST(ViscousCoupling, RollbackRestoresTheReaction) {
     return out;
   };
   EXPECT_EQ(run(true), run(false));
+}
+
+// A particle launched into a fluid at rest (lbib_mesh_set_velocities): one heavy
+// node (m = 0.5, Γ = 0.5, no force) at v0. In the first step the fluid is still at
+// rest, so v(1) = m v0/(m + Γ) exactly (the implicit drag). The host gave the
+// system the momentum m v0 and the step conserves it: fluid + m v − (reaction in
+// flight) = m v0 at every step. In the periodic box the particle and the fluid end
+// moving together at U = m v0/(ρ0 N³ + m): the shear and sound modes of the 8³ box
+// decay as exp(−ν k² t), below e^−30 after 400 steps at ν = 1/6, except the
+// lattice's period-2 mode. The point impulse excites that one too: u_a alternating
+// in sign along a at k_a = π, which flips sign every step and which BGK/TRT at τ = 1
+// hardly damp (here ~20 % of U, losing ~1e-4 of itself a step). So the end state is
+// read as the mean of two consecutive steps, which cancels it to within its change
+// over one step; the test also checks that the departure does flip.
+TEST(ViscousCoupling, LaunchedParticleSharesItsMomentumWithTheFluid) {
+  const int64_t n = 8, cells = n * n * n;
+  const double mass = 0.5, gamma = 0.5, v0[3] = {0.01, -0.004, 0.002};
+  Sim s(n, n, n);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1));
+  const double x[3] = {3.3, 4.6, 2.8};
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add(s, x, 1, nullptr, 0, &id));
+  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, gamma));
+  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, mass));
+  LBIB_ASSERT_OK(lbib_mesh_set_velocities(s, id, v0, 3));
+  EXPECT_EQ(copy3(s, id, lbib_mesh_copy_velocities), std::vector<double>(v0, v0 + 3));
+  std::vector<double> vprev(v0, v0 + 3), u_before(size_t(3 * cells)), u(size_t(3 * cells)), v_before;
+  double worst = 0.0;
+  const int steps = 400;
+  for (int k = 1; k <= steps; ++k) {
+    LBIB_ASSERT_OK(lbib_sim_step(s, 1));
+    const auto v = copy3(s, id, lbib_mesh_copy_velocities);
+    if (k == 1) {
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(v[size_t(a)], mass * v0[a] / (mass + gamma), 1e-17);
+    }
+    double m_f = 0.0, p[3];
+    s.get()->sim.totals(m_f, p);
+    for (int a = 0; a < 3; ++a) {
+      const double balance = p[a] + mass * v[size_t(a)] - mass * (v[size_t(a)] - vprev[size_t(a)]);
+      worst = std::max(worst, std::fabs(balance - mass * v0[a]));
+    }
+    if (k == steps - 1) {
+      LBIB_ASSERT_OK(lbib_sim_copy_field(s, LBIB_FIELD_VELOCITY, u_before.data(), 3 * cells));
+      v_before = v;
+    }
+    vprev = v;
+  }
+  // (the populations are stored less their weights: round-off of sums of deviations
+  // of the size of the momentum put in)
+  EXPECT_LT(worst, 100.0 * double(cells) * std::numeric_limits<double>::epsilon() * mass * 0.01);
+  LBIB_ASSERT_OK(lbib_sim_copy_field(s, LBIB_FIELD_VELOCITY, u.data(), 3 * cells));
+  for (int a = 0; a < 3; ++a) {
+    const double U = mass * v0[a] / (double(cells) + mass);
+    double alt = 0.0, mean_off = 0.0;
+    int64_t at = 0;
+    for (int64_t c = 0; c < cells; ++c) {
+      const size_t i = size_t(3 * c + a);
+      mean_off = std::max(mean_off, std::fabs(0.5 * (u_before[i] + u[i]) - U));
+      if (std::fabs(u[i] - U) > alt) alt = std::fabs(u[i] - U), at = c;
+    }
+    EXPECT_LT((u[size_t(3 * at + a)] - U) * (u_before[size_t(3 * at + a)] - U), 0.0) << "the departure flips";
+    EXPECT_LT(mean_off, 0.01 * alt) << "component " << a;
+    EXPECT_LT(mean_off, 1e-3 * std::fabs(U)) << "component " << a;
+    EXPECT_NEAR(0.5 * (v_before[size_t(a)] + copy3(s, id, lbib_mesh_copy_velocities)[size_t(a)]), U,
+                1e-3 * std::fabs(U));
+    std::printf("launched particle, u_%d: U = %.6e; one step off by %.2e U, the two-step mean by %.2e U\n", a, U,
+                alt / std::fabs(U), mean_off / std::fabs(U));
+  }
+  std::printf("launched particle: momentum balance off by at most %.2e\n", worst);
+}
+
+// lbib_mesh_set_velocities: only for nodes with mass, finite values of the right
+// length; a refused call leaves the velocities as they were.
+TEST(ViscousCoupling, SetVelocitiesRefusesAndChangesNothing) {
+  Sim s(8, 8, 8);
+  const double x[6] = {4.0, 4.0, 4.0, 5.0, 4.5, 3.0};
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add(s, x, 2, nullptr, 0, &id));
+  const double v[6] = {1e-3, 0, 0, 0, 2e-3, 0};
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(s, id, v, 6), LBIB_EINVAL, "no mass");
+  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, 2.0));
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(s, id, v, 6), LBIB_EINVAL, "NODE_MASS");
+  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, 0.1));
+  LBIB_ASSERT_OK(lbib_sim_step(s, 2));
+  const auto before = copy3(s, id, lbib_mesh_copy_velocities);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double bad[6] = {0, 0, 0, 0, nan, 0};
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(s, id, bad, 6), LBIB_EINVAL, "node 1");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(s, id, v, 3), LBIB_EINVAL, "length");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(s, id, nullptr, 6), LBIB_EINVAL, "NULL");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(s, 77, v, 6), LBIB_EINVAL, "77");
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_velocities(nullptr, id, v, 6), LBIB_EINVAL, "NULL");
+  EXPECT_EQ(copy3(s, id, lbib_mesh_copy_velocities), before);
+  LBIB_ASSERT_OK(lbib_mesh_set_velocities(s, id, v, 6));
+  EXPECT_EQ(copy3(s, id, lbib_mesh_copy_velocities), std::vector<double>(v, v + 6));
 }
 
 TEST(ViscousCoupling, RefusesBadValuesAndChangesNothing) {

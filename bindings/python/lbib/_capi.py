@@ -212,6 +212,7 @@ SIGNATURES = {
     "lbib_mesh_get_real": (c_int32, [SimPtr, c_int32, c_int32, _d]),
     "lbib_mesh_set_forces": (c_int32, [SimPtr, c_int32, _d, c_int64]),
     "lbib_mesh_set_positions": (c_int32, [SimPtr, c_int32, _d, c_int64]),
+    "lbib_mesh_set_velocities": (c_int32, [SimPtr, c_int32, _d, c_int64]),
     "lbib_mesh_set_anchors": (c_int32, [SimPtr, c_int32, _d, c_int64]),
     "lbib_mesh_copy_positions": (c_int32, [SimPtr, c_int32, _d, c_int64]),
     "lbib_mesh_copy_velocities": (c_int32, [SimPtr, c_int32, _d, c_int64]),

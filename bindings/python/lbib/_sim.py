@@ -370,8 +370,13 @@ class Mesh:
 
     @property
     def velocities(self):
-        """Node velocities of the last step (eq. 6.6)."""
+        """Node velocities of the last step (eq. 6.6; with a finite friction the nodes' own)."""
         return self._copy(capi.lbib_mesh_copy_velocities)
+
+    @velocities.setter
+    def velocities(self, v):
+        """Velocities of nodes with mass (node_mass > 0): the start of their update."""
+        self._set(capi.lbib_mesh_set_velocities, v)
 
     @property
     def forces(self):

@@ -26,7 +26,7 @@ include("libLBIB.jl")
 export Sim, LbibError, FieldView, step!, copy_field, view_field, set_field!, set_option!, get_option,
        set_boundary!, set_solid!, add_mesh!, add_sphere!, add_rbc!, add_ellipsoid!, load_mesh!, remove_mesh!,
        mesh_ids, mesh_size, positions, velocities, forces, set_forces!, set_positions!, set_anchors!,
-       set_reference!, eval_forces, triangles, set_mesh!, get_mesh, write_vtk, save_checkpoint,
+       set_velocities!, set_reference!, eval_forces, triangles, set_mesh!, get_mesh, write_vtk, save_checkpoint,
        load_checkpoint, generation, step_count, report
 
 const _lib = Ref{Ptr{Cvoid}}(C_NULL)
@@ -414,6 +414,8 @@ eval_forces(s::Sim, id::Integer) = _copy3(lbib_mesh_eval_forces, s, id)
 "Host forces (3×n); they persist until set again."
 set_forces!(s::Sim, id::Integer, f) = _set3(lbib_mesh_set_forces, s, id, f)
 set_positions!(s::Sim, id::Integer, x) = _set3(lbib_mesh_set_positions, s, id, x)
+"Velocities (3×n) of nodes with mass (node_mass > 0): the start of their update."
+set_velocities!(s::Sim, id::Integer, v) = _set3(lbib_mesh_set_velocities, s, id, v)
 set_anchors!(s::Sim, id::Integer, x) = _set3(lbib_mesh_set_anchors, s, id, x)
 set_reference!(s::Sim, id::Integer, x) = _set3(lbib_mesh_set_reference, s, id, x)
 

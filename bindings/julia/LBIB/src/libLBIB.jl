@@ -199,6 +199,7 @@ const _SYMBOLS = (
     :lbib_mesh_get_real,
     :lbib_mesh_set_forces,
     :lbib_mesh_set_positions,
+    :lbib_mesh_set_velocities,
     :lbib_mesh_set_anchors,
     :lbib_mesh_copy_positions,
     :lbib_mesh_copy_velocities,
@@ -818,6 +819,26 @@ function lbib_mesh_set_positions(sim, id, xyz, len)
 end
 
 """
+    lbib_mesh_set_velocities(sim, id, v, len) -> Int32
+
+`int32_t lbib_mesh_set_velocities(lbib_sim *sim, int32_t id, const double *v, int64_t len)`
+
+Sets the velocities v(t) of the nodes [in], 3*nverts finite doubles: the initial
+condition of nodes with mass (LBIB_MESH_NODE_MASS > 0), whose update starts from
+them (docs/design.md), e.g. a particle launched into the fluid. The momentum
+m (v − v_before) the call gives the nodes is the host's: the fluid receives it
+through the nodes' reaction as they slow down. Massless nodes have no velocity of
+their own (the next step's follows from the fluid and the forces alone): for them
+the call is refused. Returns LBIB_OK, LBIB_EINVAL (NaN/inf names the node; a mesh
+without node mass).
+"""
+function lbib_mesh_set_velocities(sim, id, v, len)
+    p = @inbounds _FPTRS[39]
+    p == C_NULL && _unresolved(:lbib_mesh_set_velocities)
+    @ccall $p(sim::Ptr{lbib_sim}, id::Int32, v::Ptr{Float64}, len::Int64)::Int32
+end
+
+"""
     lbib_mesh_set_anchors(sim, id, xyz, len) -> Int32
 
 `int32_t lbib_mesh_set_anchors(lbib_sim *sim, int32_t id, const double *xyz, int64_t len)`
@@ -827,7 +848,7 @@ doubles: how a host drives a rigid obstacle along a prescribed path.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_set_anchors(sim, id, xyz, len)
-    p = @inbounds _FPTRS[39]
+    p = @inbounds _FPTRS[40]
     p == C_NULL && _unresolved(:lbib_mesh_set_anchors)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, xyz::Ptr{Float64}, len::Int64)::Int32
 end
@@ -846,7 +867,7 @@ before that step and v_prev2 the step before (the reaction to the nodes' last
 acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_positions(sim, id, dst, len)
-    p = @inbounds _FPTRS[40]
+    p = @inbounds _FPTRS[41]
     p == C_NULL && _unresolved(:lbib_mesh_copy_positions)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -865,7 +886,7 @@ before that step and v_prev2 the step before (the reaction to the nodes' last
 acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_velocities(sim, id, dst, len)
-    p = @inbounds _FPTRS[41]
+    p = @inbounds _FPTRS[42]
     p == C_NULL && _unresolved(:lbib_mesh_copy_velocities)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -884,7 +905,7 @@ before that step and v_prev2 the step before (the reaction to the nodes' last
 acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_forces(sim, id, dst, len)
-    p = @inbounds _FPTRS[42]
+    p = @inbounds _FPTRS[43]
     p == C_NULL && _unresolved(:lbib_mesh_copy_forces)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -898,7 +919,7 @@ Model forces at the current positions, without stepping and without the host
 forces, into dst [out], len = 3*nverts. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_eval_forces(sim, id, dst, len)
-    p = @inbounds _FPTRS[43]
+    p = @inbounds _FPTRS[44]
     p == C_NULL && _unresolved(:lbib_mesh_eval_forces)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -917,7 +938,7 @@ number is stored as TimeValue. path_prefix [in] NUL-terminated, copied.
 Returns LBIB_OK, LBIB_EINVAL (NULL or empty prefix), LBIB_EIO.
 """
 function lbib_write_vtk(sim, path_prefix)
-    p = @inbounds _FPTRS[44]
+    p = @inbounds _FPTRS[45]
     p == C_NULL && _unresolved(:lbib_write_vtk)
     @ccall $p(sim::Ptr{lbib_sim}, path_prefix::Cstring)::Int32
 end
@@ -934,7 +955,7 @@ A simulation loaded from it continues bit-identically.
 Returns LBIB_OK, LBIB_EINVAL (NULL path), LBIB_EIO.
 """
 function lbib_checkpoint_save(sim, path)
-    p = @inbounds _FPTRS[45]
+    p = @inbounds _FPTRS[46]
     p == C_NULL && _unresolved(:lbib_checkpoint_save)
     @ccall $p(sim::Ptr{lbib_sim}, path::Cstring)::Int32
 end
@@ -951,7 +972,7 @@ LBIB_EFORMAT (not a checkpoint, other format version, truncated, corrupted,
 inconsistent sizes; the message says which).
 """
 function lbib_checkpoint_load(out, path)
-    p = @inbounds _FPTRS[46]
+    p = @inbounds _FPTRS[47]
     p == C_NULL && _unresolved(:lbib_checkpoint_load)
     @ccall $p(out::Ptr{Ptr{lbib_sim}}, path::Cstring)::Int32
 end

@@ -141,8 +141,18 @@ end
             expect_error(() -> set_option!(sim, :temperature, -1e-5), LBIB_EINVAL, "TEMPERATURE")
             expect_error(() -> set_mesh!(sim, id, :friction, 0.0), LBIB_EINVAL, "FRICTION")
             expect_error(() -> set_mesh!(sim, id, :node_mass, -1.0), LBIB_EINVAL, "NODE_MASS")
+            expect_error(() -> set_velocities!(sim, id, zeros(3, 2)), LBIB_EINVAL, "no mass")
             @test get_mesh(sim, id, :friction) == Inf && get_mesh(sim, id, :node_mass) == 0.0
             @test generation(sim) == g && step_count(sim) == 3
+        end
+        Sim(8, 8, 8) do sim  # a launched heavy node: v(1) = m v0/(m + Γ), the fluid at rest
+            id = add_mesh!(sim, reshape([3.3, 4.6, 2.8], 3, 1))
+            set_mesh!(sim, id, :friction, 0.5)
+            set_mesh!(sim, id, :node_mass, 0.5)
+            set_velocities!(sim, id, reshape([0.01, -0.004, 0.002], 3, 1))
+            @test velocities(sim, id) == reshape([0.01, -0.004, 0.002], 3, 1)
+            step!(sim, 1)
+            @test isapprox(velocities(sim, id), reshape([0.005, -0.002, 0.001], 3, 1); rtol=1e-15)
         end
         Sim(8, 8, 8) do sim  # a temperature, then MRT: refused, the collision stays TRT
             set_option!(sim, :temperature, 1e-5)
