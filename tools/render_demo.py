@@ -2,7 +2,8 @@
 PNG without a display: the velocity in the mid x-z plane and the cell meshes in
 3D, read with VTK's XML readers and drawn with matplotlib (Agg).
 
-Usage: /usr/bin/python3 tools/render_demo.py OUT_DIR PNG
+Usage: /usr/bin/python3 tools/render_demo.py SERIES.pvd PNG
+       /usr/bin/python3 tools/render_demo.py OUT_DIR PNG   (a folder holding one .pvd)
 """
 import glob
 import os
@@ -25,11 +26,17 @@ def read(cls, path):
     return r.GetOutput()
 
 
-def main(out_dir, png):
-    pvds = sorted(glob.glob(os.path.join(out_dir, "*.pvd")))
-    if not pvds:
-        sys.exit(f"no .pvd in {out_dir}")
-    entries = ET.parse(pvds[0]).getroot().find("Collection").findall("DataSet")
+def main(series, png):
+    if series.endswith(".pvd"):
+        pvd, out_dir = series, os.path.dirname(series) or "."
+    else:
+        # A folder: only unambiguous with one series in it (the demo names its own).
+        out_dir = series
+        pvds = sorted(glob.glob(os.path.join(out_dir, "*.pvd")))
+        if len(pvds) != 1:
+            sys.exit(f"{len(pvds)} .pvd files in {out_dir}: name the series to draw")
+        pvd = pvds[0]
+    entries = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
     last_t = max(float(e.get("timestep")) for e in entries)
     files = [os.path.join(out_dir, e.get("file")) for e in entries if float(e.get("timestep")) == last_t]
     vti = [f for f in files if f.endswith(".vti")][0]

@@ -246,6 +246,14 @@ module lbib
       integer(c_int32_t) :: r
     end function lbib_sim_get_real
 
+    function lbib_sim_get_vec3(sim, key, out) bind(c, name="lbib_sim_get_vec3") result(r)
+      import :: c_int32_t, c_double, c_ptr
+      type(c_ptr), value :: sim
+      integer(c_int32_t), value :: key
+      real(c_double), intent(out) :: out(3)
+      integer(c_int32_t) :: r
+    end function lbib_sim_get_vec3
+
     !> velocity: absent (NULL) unless bc_kind is LBIB_BC_MOVING_WALL.
     function lbib_sim_set_boundary(sim, face, bc_kind, velocity) bind(c, name="lbib_sim_set_boundary") result(r)
       import :: c_int32_t, c_double, c_ptr
@@ -255,6 +263,16 @@ module lbib
       real(c_double), intent(in), optional :: velocity(3)
       integer(c_int32_t) :: r
     end function lbib_sim_set_boundary
+
+    !> velocity: absent (NULL) or 3 doubles, the wall velocity (zeros unless moving).
+    function lbib_sim_get_boundary(sim, face, bc_kind, velocity) bind(c, name="lbib_sim_get_boundary") result(r)
+      import :: c_int32_t, c_double, c_ptr
+      type(c_ptr), value :: sim
+      integer(c_int32_t), value :: face
+      integer(c_int32_t), intent(out) :: bc_kind
+      real(c_double), intent(out), optional :: velocity(3)
+      integer(c_int32_t) :: r
+    end function lbib_sim_get_boundary
 
     !> mask: nx*ny*nz bytes, nonzero = solid.
     function lbib_sim_set_solid(sim, mask, length) bind(c, name="lbib_sim_set_solid") result(r)

@@ -305,6 +305,9 @@ LBIB_API int32_t lbib_sim_set_vec3(lbib_sim *sim, int32_t key, const double v[3]
 LBIB_API int32_t lbib_sim_get_int(const lbib_sim *sim, int32_t key, int64_t *out);
 /* Reads a real option back into *out. Returns LBIB_OK, LBIB_EINVAL. */
 LBIB_API int32_t lbib_sim_get_real(const lbib_sim *sim, int32_t key, double *out);
+/* Reads a 3-vector option (LBIB_OPT_BODY_FORCE) back into out [out], 3 doubles.
+ * Returns LBIB_OK, LBIB_EINVAL. */
+LBIB_API int32_t lbib_sim_get_vec3(const lbib_sim *sim, int32_t key, double out[3]);
 
 /* Sets the boundary condition of one face.
  *   face     [in] lbib_face
@@ -316,6 +319,11 @@ LBIB_API int32_t lbib_sim_get_real(const lbib_sim *sim, int32_t key, double *out
  * step; a moving wall's velocity may change at any time). */
 LBIB_API int32_t lbib_sim_set_boundary(lbib_sim *sim, int32_t face, int32_t kind,
                                        const double velocity[3]);
+/* Reads one face's boundary back: *kind [out] (lbib_boundary) and, if velocity is
+ * not NULL, the wall velocity [out] (3 doubles, zeros unless LBIB_BC_MOVING_WALL).
+ * Returns LBIB_OK, LBIB_EINVAL (NULL sim or kind, face out of range). */
+LBIB_API int32_t lbib_sim_get_boundary(const lbib_sim *sim, int32_t face, int32_t *kind,
+                                       double velocity[3]);
 
 /* Marks solid cells (bounce-back obstacles). mask [in] len = nx*ny*nz bytes,
  * nonzero = solid. Populations of cells that turn fluid are set to equilibrium

@@ -157,6 +157,31 @@ int32_t lbib_sim_get_real(const lbib_sim* sim, int32_t key, double* out) {
   });
 }
 
+int32_t lbib_sim_get_vec3(const lbib_sim* sim, int32_t key, double out[3]) {
+  return guarded("lbib_sim_get_vec3", [&] {
+    const auto& s = live(sim);
+    if (!out) fail(LBIB_EINVAL, "out is NULL");
+    switch (key) {
+      case LBIB_OPT_BODY_FORCE:
+        for (int a = 0; a < 3; ++a) out[a] = s.body_force()[size_t(a)];
+        break;
+      default: fail(LBIB_EINVAL, "key ", key, " is not a vector option");
+    }
+  });
+}
+
+int32_t lbib_sim_get_boundary(const lbib_sim* sim, int32_t face, int32_t* kind, double velocity[3]) {
+  return guarded("lbib_sim_get_boundary", [&] {
+    const auto& s = live(sim);
+    if (!kind) fail(LBIB_EINVAL, "kind is NULL");
+    if (face < 0 || face > 5) fail(LBIB_EINVAL, "face must be in [0, 5] (LBIB_FACE_XMIN..ZMAX), got ", face);
+    const auto& f = s.faces()[size_t(face)];
+    *kind = static_cast<int32_t>(f.kind);
+    if (velocity)
+      for (int a = 0; a < 3; ++a) velocity[a] = f.u[size_t(a)];
+  });
+}
+
 int32_t lbib_sim_set_boundary(lbib_sim* sim, int32_t face, int32_t kind, const double velocity[3]) {
   return guarded("lbib_sim_set_boundary", [&] {
     auto& s = live_mut(sim);

@@ -359,7 +359,8 @@ contains
     integer(c_int32_t) :: sphere, rbc, ell, loaded, pts, ids(8), st
     integer(c_int32_t), allocatable :: tris(:)
     integer(c_int64_t) :: cnt, nv, nt, iv, nx, ny, nz
-    real(c_double) :: oct(3, 6)
+    real(c_double) :: oct(3, 6), v3(3)
+    integer(c_int32_t) :: kind
     character(len=256) :: line
     character(len=:), allocatable :: off
     type(c_ptr) :: raw
@@ -384,6 +385,15 @@ contains
     call check(lbib_sim_set_boundary(sim%handle, LBIB_FACE_ZMIN, LBIB_BC_WALL) == LBIB_OK, "wall")
     call check(lbib_sim_set_boundary(sim%handle, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, [0.01d0, 0.0d0, 0.0d0]) &
                == LBIB_OK, "moving wall")
+    st = lbib_sim_get_boundary(sim%handle, LBIB_FACE_ZMAX, kind, v3)
+    call check(st == LBIB_OK .and. kind == LBIB_BC_MOVING_WALL .and. all(v3 == [0.01d0, 0.0d0, 0.0d0]), &
+               "get boundary")
+    st = lbib_sim_get_boundary(sim%handle, LBIB_FACE_XMIN, kind)
+    call check(st == LBIB_OK .and. kind == LBIB_BC_PERIODIC, "get boundary without velocity")
+    call check(lbib_sim_set_vec3(sim%handle, LBIB_OPT_BODY_FORCE, [1d-6, 0d0, 2d-6]) == LBIB_OK, "body force")
+    st = lbib_sim_get_vec3(sim%handle, LBIB_OPT_BODY_FORCE, v3)
+    call check(st == LBIB_OK .and. all(v3 == [1d-6, 0d0, 2d-6]), "get body force")
+    call check(lbib_sim_set_vec3(sim%handle, LBIB_OPT_BODY_FORCE, [0d0, 0d0, 0d0]) == LBIB_OK, "no body force")
     mask = 0
     mask(1:n * n) = 1 ! the plane z = 0
     call check(lbib_sim_set_solid(sim%handle, mask, int(n**3, c_int64_t)) == LBIB_OK, "set solid")

@@ -47,7 +47,7 @@ function(lbib_cli_add_tests)
     return()
   endif()
   set(src ${CMAKE_CURRENT_FUNCTION_LIST_DIR})
-  foreach(group scenes builtin_match bad_scenes poiseuille info restart interrupt)
+  foreach(group scenes builtin_match bad_scenes poiseuille info restart interrupt output)
     add_test(NAME cli_${group}
       COMMAND ${Python3_EXECUTABLE} ${src}/tests/cli_test.py
               --lbib $<TARGET_FILE:lbib_cli>

@@ -195,11 +195,16 @@ class Sim:
             check(capi.lbib_sim_set_int(self._ptr, k, int(value)))
 
     def get_option(self, key):
-        """Read an int or real option back (vector options have no getter)."""
+        """Read an option back: a float, an int, or for vector options ("body_force") a
+        numpy array of 3."""
         k = _key(OPTIONS, "option", key)
         if C.OPTION_KIND.get(k) == "real":
             out = c_double()
             check(capi.lbib_sim_get_real(self._ptr, k, byref(out)))
+        elif C.OPTION_KIND.get(k) == "vec3":
+            v = np.zeros(3)
+            check(capi.lbib_sim_get_vec3(self._ptr, k, v.ctypes.data_as(_dp)))
+            return v
         else:
             out = c_int64()
             check(capi.lbib_sim_get_int(self._ptr, k, byref(out)))
@@ -221,6 +226,13 @@ class Sim:
         else:
             v, p = _vec3(velocity, "velocity")
             check(capi.lbib_sim_set_boundary(self._ptr, f, b, p))
+
+    def boundary(self, face):
+        """(kind, velocity) of a face: kind as LBIB_BC_* value, velocity a numpy array of 3."""
+        f = _key(FACES, "face", face)
+        kind, v = c_int32(), np.zeros(3)
+        check(capi.lbib_sim_get_boundary(self._ptr, f, byref(kind), v.ctypes.data_as(_dp)))
+        return kind.value, v
 
     def set_solid(self, mask):
         """Solid cells from a mask of shape (nz, ny, nx) (anything nonzero is solid)."""

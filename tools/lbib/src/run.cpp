@@ -1,13 +1,17 @@
 #include "run.hpp"
 
 #include <sys/ioctl.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -31,8 +35,29 @@ double seconds_since(Clock::time_point t0) {
 
 // ---- signals: the handler only records the signal; the loop finishes its step.
 volatile std::sig_atomic_t g_signal = 0;
+struct timespec g_first_signal {};
 
-extern "C" void on_signal(int sig) { g_signal = sig; }
+double since_first_signal() {
+  struct timespec now {};
+  clock_gettime(CLOCK_MONOTONIC, &now);  // (async-signal-safe)
+  return double(now.tv_sec - g_first_signal.tv_sec) + 1e-9 * double(now.tv_nsec - g_first_signal.tv_nsec);
+}
+
+// A second signal a second or more after the first kills at once, as users expect
+// of a second Ctrl-C. Sooner it is the same request again: timeout(1) signals the
+// child and then its whole process group, and a shell may pass on a Ctrl-C that the
+// terminal already sent the group, so one request often arrives twice.
+extern "C" void on_signal(int sig) {
+  if (!g_signal) {
+    clock_gettime(CLOCK_MONOTONIC, &g_first_signal);
+    g_signal = sig;
+    return;
+  }
+  if (since_first_signal() >= 1.0) {
+    signal(sig, SIG_DFL);
+    raise(sig);
+  }
+}
 
 class SignalGuard {
  public:
@@ -40,7 +65,9 @@ class SignalGuard {
     struct sigaction sa {};
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C kills at once, as users expect
+    sigaddset(&sa.sa_mask, SIGINT);  // (the handler runs for one signal at a time)
+    sigaddset(&sa.sa_mask, SIGTERM);
+    sa.sa_flags = 0;
     sigaction(SIGINT, &sa, &old_int_);
     sigaction(SIGTERM, &sa, &old_term_);
   }
@@ -86,6 +113,17 @@ std::string xml_escape(const std::string& s) {
   return r;
 }
 
+// The files lbib_write_vtk(sim, pre) writes: pre.vti and pre_mesh<id>.vtp per mesh.
+std::vector<std::string> vtk_files(lbib_sim* sim, const std::string& pre) {
+  std::vector<std::string> files = {pre + ".vti"};
+  int64_t count = 0;
+  check_run(lbib_mesh_count(sim, &count), "lbib_mesh_count");
+  std::vector<int32_t> ids(static_cast<std::size_t>(count));
+  if (count > 0) check_run(lbib_mesh_get_ids(sim, ids.data(), count), "lbib_mesh_get_ids");
+  for (int32_t id : ids) files.push_back(pre + "_mesh" + std::to_string(id) + ".vtp");
+  return files;
+}
+
 struct PvdEntry {
   int64_t step;
   int part;  // 0: the fluid, then one per mesh file in name order
@@ -101,48 +139,52 @@ class Output {
   std::string path(const std::string& file) const { return (fs::path(dir_) / file).string(); }
   std::string pvd_path() const { return path(name_ + ".pvd"); }
 
-  // The VTK files of earlier steps already in the folder (a restarted run keeps
-  // them in its series).
-  void adopt_existing(int64_t up_to_step) {
+  // The files of this scene's series in the folder: <name>_<step>.vti and
+  // <name>_<step>_mesh<id>.vtp, any number of digits (a run of 10⁶ steps or more
+  // pads its steps wider than an earlier, shorter one), with their steps.
+  std::map<int64_t, std::vector<std::string>> series_in_folder() const {
     std::error_code ec;
     std::map<int64_t, std::vector<std::string>> found;
+    const std::string head = name_ + "_";
     for (const auto& e : fs::directory_iterator(dir_, ec)) {
       const std::string f = e.path().filename().string();
-      const std::string head = name_ + "_";
       if (f.compare(0, head.size(), head) != 0) continue;
       std::size_t i = head.size(), j = i;
       while (j < f.size() && std::isdigit(static_cast<unsigned char>(f[j]))) ++j;
-      if (j == i || j - i != std::size_t(width_)) continue;
+      if (j == i || j - i > 18) continue;
       const std::string rest = f.substr(j);
+      std::size_t k = 5;
+      if (rest.compare(0, 5, "_mesh") == 0)
+        while (k < rest.size() && std::isdigit(static_cast<unsigned char>(rest[k]))) ++k;
       const bool vti = rest == ".vti";
-      const bool vtp = rest.size() > 9 && rest.compare(0, 5, "_mesh") == 0 &&
-                       rest.compare(rest.size() - 4, 4, ".vtp") == 0;
-      if (!vti && !vtp) continue;
-      const int64_t step = std::stoll(f.substr(i, j - i));
-      if (step <= up_to_step) found[step].push_back(f);
+      const bool vtp = k > 5 && rest.substr(k) == ".vtp";
+      if (vti || vtp) found[std::stoll(f.substr(i, j - i))].push_back(f);
     }
-    for (auto& [step, files] : found) add_entries(step, files);
+    return found;
   }
 
-  // lbib_write_vtk at this step, then the .pvd rewritten (temp + rename).
+  // The VTK files of earlier steps already in the folder (a restarted run keeps
+  // them in its series).
+  void adopt_existing(int64_t up_to_step) {
+    for (auto& [step, files] : series_in_folder())
+      if (step <= up_to_step) add_entries(step, files);
+  }
+
+  // lbib_write_vtk at this step, then the .pvd rewritten (temp + rename). The
+  // files are those the library writes (<prefix>.vti, <prefix>_mesh<id>.vtp for
+  // each mesh), not whatever else of that name is in the folder.
   void write_vtk(lbib_sim* sim, int64_t step) {
     const std::string pre = prefix(step);
     check_run(lbib_write_vtk(sim, path(pre).c_str()), "writing " + path(pre) + ".vti");
-    // The library names the mesh files itself (<prefix>_mesh<id>.vtp): list them.
-    std::vector<std::string> files;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir_, ec)) {
-      const std::string f = e.path().filename().string();
-      if (f == pre + ".vti" || (f.compare(0, pre.size() + 5, pre + "_mesh") == 0 && f.size() > 4 &&
-                                f.compare(f.size() - 4, 4, ".vtp") == 0))
-        files.push_back(f);
-    }
-    if (ec) throw RunError(dir_ + ": " + ec.message());
+    const std::vector<std::string> files = vtk_files(sim, pre);
     for (const auto& f : files) note_file(path(f));
     add_entries(step, files);
     write_pvd();
     ++vtk_steps_;
   }
+
+  // A file this run wrote apart from the series (the failed state's).
+  void noted(const std::string& p) { note_file(p); }
 
   std::string write_checkpoint(lbib_sim* sim, const std::string& file) {
     const std::string p = path(file);
@@ -348,6 +390,54 @@ SimPtr load_checkpoint(const Scene& sc, const Built& fresh, const std::string& f
       refuse(std::string("its ") + what + " is " + std::to_string(a) + ", the scene's " +
              std::to_string(b));
   }
+  // The rest of the physics: a checkpoint carries its own, and a restart continues
+  // it, so a scene that says otherwise is refused rather than silently overruled.
+  lbib_sim* const sc_sim = fresh.sim.get();
+  auto same_real = [&](lbib_sim* a, lbib_sim* b, auto get, int32_t key, const std::string& what) {
+    double x = 0, y = 0;
+    get(a, key, &x);
+    get(b, key, &y);
+    if (!(x == y || (std::isnan(x) && std::isnan(y))))
+      refuse("its " + what + " is " + num(x, 17) + ", the scene's " + num(y, 17));
+  };
+  auto sim_real = [](lbib_sim* q, int32_t key, double* v) { lbib_sim_get_real(q, key, v); };
+  auto sim_int = [](lbib_sim* q, int32_t key, double* v) {
+    int64_t i = 0;
+    lbib_sim_get_int(q, key, &i);
+    *v = double(i);
+  };
+  int64_t collision = 0;
+  lbib_sim_get_int(raw, LBIB_OPT_COLLISION, &collision);
+  if (collision == LBIB_COLLISION_TRT) same_real(raw, sc_sim, sim_real, LBIB_OPT_TRT_MAGIC, "fluid.trt_magic");
+  same_real(raw, sc_sim, sim_real, LBIB_OPT_TEMPERATURE, "fluid.temperature");
+  same_real(raw, sc_sim, sim_int, LBIB_OPT_SEED, "fluid.seed");
+  same_real(raw, sc_sim, sim_int, LBIB_OPT_MEMBRANE_INTERVAL, "ibm.membrane_interval");
+  double g_c[3] = {0, 0, 0}, g_s[3] = {0, 0, 0};
+  lbib_sim_get_vec3(raw, LBIB_OPT_BODY_FORCE, g_c);
+  lbib_sim_get_vec3(sc_sim, LBIB_OPT_BODY_FORCE, g_s);
+  if (g_c[0] != g_s[0] || g_c[1] != g_s[1] || g_c[2] != g_s[2])
+    refuse("its forces.body_force is " + vec(g_c, 17) + ", the scene's " + vec(g_s, 17));
+  static const char* const kFace[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+  for (int32_t f = 0; f < 6; ++f) {
+    int32_t kc = 0, ks = 0;
+    double uc[3] = {0, 0, 0}, us[3] = {0, 0, 0};
+    lbib_sim_get_boundary(raw, f, &kc, uc);
+    lbib_sim_get_boundary(sc_sim, f, &ks, us);
+    static const char* const kKind[3] = {"periodic", "wall", "moving wall"};
+    if (kc != ks)
+      refuse(std::string("its face ") + kFace[f] + " is " + kKind[kc] + ", the scene's " + kKind[ks]);
+    if (uc[0] != us[0] || uc[1] != us[1] || uc[2] != us[2])
+      refuse(std::string("its wall ") + kFace[f] + " moves at " + vec(uc, 17) + ", the scene's at " + vec(us, 17));
+  }
+  {
+    const int64_t cells = n[0] * n[1] * n[2];
+    std::vector<double> a(static_cast<std::size_t>(cells)), b(static_cast<std::size_t>(cells));
+    check_run(lbib_sim_copy_field(raw, LBIB_FIELD_SOLID, a.data(), cells), "the checkpoint's solid cells");
+    check_run(lbib_sim_copy_field(sc_sim, LBIB_FIELD_SOLID, b.data(), cells), "the scene's solid cells");
+    int64_t differ = 0;
+    for (int64_t c = 0; c < cells; ++c) differ += a[std::size_t(c)] != b[std::size_t(c)];
+    if (differ) refuse("its solid cells differ from the scene's in " + std::to_string(differ) + " cells");
+  }
   int64_t count = 0;
   check_run(lbib_mesh_count(raw, &count), "lbib_mesh_count");
   if (count != int64_t(fresh.meshes.size()))
@@ -363,6 +453,20 @@ SimPtr load_checkpoint(const Scene& sc, const Built& fresh, const std::string& f
       refuse("its mesh " + std::to_string(ids[i]) + " (" + std::to_string(va) +
              " vertices) is not " + fresh.meshes[i].key + " (id " +
              std::to_string(fresh.meshes[i].id) + ", " + std::to_string(vb) + " vertices)");
+    const std::string& key = fresh.meshes[i].key;
+    const int32_t id = ids[i];
+    auto mesh_real = [id](lbib_sim* q, int32_t k, double* v) { lbib_mesh_get_real(q, id, k, v); };
+    auto mesh_int = [id](lbib_sim* q, int32_t k, double* v) {
+      int64_t x = 0;
+      lbib_mesh_get_int(q, id, k, &x);
+      *v = double(x);
+    };
+    same_real(raw, sc_sim, mesh_int, LBIB_MESH_MODEL, key + ".model (as lbib_model)");
+    const std::pair<int32_t, const char*> keys[] = {
+        {LBIB_MESH_KS, "ks"}, {LBIB_MESH_KALPHA, "kalpha"},   {LBIB_MESH_KB, "kb"},
+        {LBIB_MESH_KV, "kv"}, {LBIB_MESH_KA, "ka"},           {LBIB_MESH_K_TETHER, "k_tether"},
+        {LBIB_MESH_FRICTION, "friction"}, {LBIB_MESH_NODE_MASS, "node_mass"}};
+    for (const auto& [k, name] : keys) same_real(raw, sc_sim, mesh_real, k, key + "." + name);
   }
   return sim;
 }
@@ -418,8 +522,32 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   if (ec) throw RunError(opt.out_dir + ": cannot create the output folder: " + ec.message());
   int width = 6;
   for (int64_t s = steps; s >= 1000000; s /= 10) ++width;
+  // A folder the run cannot write to is found now, not after the steps.
+  {
+    const std::string probe = (fs::path(opt.out_dir) / (".lbib-probe-" + std::to_string(getpid()))).string();
+    std::FILE* f = std::fopen(probe.c_str(), "wb");
+    if (!f) throw RunError(opt.out_dir + ": cannot write into the output folder: " + std::strerror(errno));
+    std::fclose(f);
+    std::remove(probe.c_str());
+  }
   Output out(opt.out_dir, sc.name, width);
   if (start > 0 && vtk_every > 0) out.adopt_existing(start);
+  if (start == 0 && !opt.quiet) {
+    // Files of an earlier run of this name stay (nothing a user wrote is deleted),
+    // but this run's series will not list them: say so.
+    std::size_t n = 0;
+    std::string first;
+    for (const auto& [st, files] : out.series_in_folder()) {
+      n += files.size();
+      if (first.empty()) first = files.front();
+    }
+    if (n > 0)
+      std::fprintf(stderr,
+                   "lbib: %s: note: %s already holds %zu VTK file%s of a run named \"%s\" (%s, ...); "
+                   "this run rewrites those of its own steps, and its %s.pvd lists only the files it writes\n",
+                   sc.name.c_str(), opt.out_dir.c_str(), n, n == 1 ? "" : "s", sc.name.c_str(), first.c_str(),
+                   sc.name.c_str());
+  }
 
   Monitor mon;
   mon.mass0 = Monitor::mass(sim);
@@ -482,6 +610,12 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   if (sig && failure.empty()) {
     interrupted_ck = out.write_checkpoint(sim, sc.name + "_interrupted.lbchk");
   }
+  // After a failure the simulation is at its last good state (that of the last
+  // passed guard check): written before the summary, which counts it.
+  const std::string failed_pre = out.path(sc.name + "_failed");
+  const bool failed_written = !failure.empty() && lbib_write_vtk(sim, failed_pre.c_str()) == LBIB_OK;
+  if (failed_written)
+    for (const auto& f : vtk_files(sim, failed_pre)) out.noted(f);
 
   // ---- summary
   const int64_t done = step - start;
@@ -551,19 +685,21 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   std::fflush(stdout);
 
   if (!failure.empty()) {
-    // The library's message names what tripped and at which step; after it, the
-    // simulation is at its last good state (that of the last passed guard check).
+    // The library's message names what tripped and at which step.
     std::fprintf(stderr, "lbib: %s: the run failed: %s\n", sc.name.c_str(), failure.c_str());
-    const std::string pre = out.path(sc.name + "_failed");
-    if (lbib_write_vtk(sim, pre.c_str()) == LBIB_OK)
+    if (failed_written)
       std::fprintf(stderr, "lbib: %s: the last good state (step %lld) is in %s.vti\n",
-                   sc.name.c_str(), static_cast<long long>(step), pre.c_str());
+                   sc.name.c_str(), static_cast<long long>(step), failed_pre.c_str());
     return kExitFailure;
   }
   if (sig) {
     const bool builtin = sc.source.rfind("builtin:", 0) == 0;
     const std::string again = (builtin ? "--scene " + sc.source.substr(8) : sc.source) +
-                              (opt.steps ? " --steps " + std::to_string(steps) : "") + " --out " +
+                              (opt.steps ? " --steps " + std::to_string(steps) : "") +
+                              (opt.vtk_every ? " --vtk-every " + std::to_string(*opt.vtk_every) : "") +
+                              (opt.checkpoint_every ? " --checkpoint-every " + std::to_string(*opt.checkpoint_every)
+                                                    : "") +
+                              (opt.threads ? " --threads " + std::to_string(*opt.threads) : "") + " --out " +
                               opt.out_dir + " --restart " + interrupted_ck;
     std::fprintf(stderr, "lbib: %s: checkpoint %s; continue with: lbib run %s\n", sc.name.c_str(),
                  interrupted_ck.c_str(), again.c_str());

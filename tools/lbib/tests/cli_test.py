@@ -429,14 +429,28 @@ def test_restart():
     check(r.returncode == 2 and "is not one of" in r.stderr and not os.path.exists(c), f"foreign checkpoint: {r.stderr}")
     r = lbib("run", scene, "-q", "--steps", "10", "--out", c, "--restart", os.path.join(a, "small_000030.lbchk"))
     check(r.returncode == 2 and "beyond the 10 steps" in r.stderr, f"checkpoint past the end: {r.stderr}")
+    # Physics the scene changed is refused, naming the key (a restart continues the
+    # checkpoint's physics; the description would otherwise print the scene's).
+    for what, text in [("forces.body_force", SMALL.replace("2.0e-5, 0.0, 0.0", "4.0e-5, 0.0, 0.0")),
+                       ("mesh[1].k_tether", SMALL.replace("k_tether = 0.05", "k_tether = 0.07")),
+                       ("face zmax", SMALL.replace('z = "wall"', 'zmin = "wall"\n'
+                                                   'zmax = { type = "moving_wall", velocity = [0.01, 0.0, 0.0] }')),
+                       ("fluid.temperature", SMALL.replace("tau = 0.9", "tau = 0.9\ntemperature = 1e-6"))]:
+        changed = write("changed.toml", text)
+        r = lbib("run", changed, "-q", "--out", c, "--restart", os.path.join(a, "small_000030.lbchk"))
+        check(r.returncode == 2 and "is not one of" in r.stderr and what.split()[-1] in r.stderr
+              and not os.path.exists(c), f"restart with {what} changed: rc {r.returncode}: {r.stderr}")
 
 
 def test_interrupt():
     """SIGINT and SIGTERM: the step ends, a checkpoint is written, the exit status is 130 / 143, and
     the run continued from that checkpoint ends where an uninterrupted one does."""
     scene = write("small.toml", SMALL)
-    for sig, status in [(signal.SIGINT, 130), (signal.SIGTERM, 143)]:
-        out = os.path.join(ARGS.work, f"out-{sig.name}")
+    # (SIGTERM twice, 20 ms apart, as timeout(1) signals the child and then its group:
+    # one request, not a second Ctrl-C)
+    for sig, status, twice in [(signal.SIGINT, 130, False), (signal.SIGTERM, 143, False),
+                               (signal.SIGTERM, 143, True)]:
+        out = os.path.join(ARGS.work, f"out-{sig.name}{'-twice' if twice else ''}")
         p = subprocess.Popen([ARGS.lbib, "run", scene, "--steps", "100000000", "--vtk-every", "100000000",
                               "--checkpoint-every", "0", "--out", out],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ARGS.work)
@@ -448,6 +462,9 @@ def test_interrupt():
             time.sleep(0.01)
         time.sleep(0.2)
         p.send_signal(sig)
+        if twice:
+            time.sleep(0.02)
+            p.send_signal(sig)
         try:
             so, se = p.communicate(timeout=30)
         except subprocess.TimeoutExpired:
@@ -461,6 +478,8 @@ def test_interrupt():
         check(not [f for f in os.listdir(out) if ".tmp" in f], f"{sig.name}: temporary files left in {out}")
         if sig != signal.SIGINT or not os.path.isfile(ck):
             continue
+        check("--vtk-every 100000000" in se and "--checkpoint-every 0" in se,
+              f"the restart hint keeps the output flags: {se!r}")
         info = lbib("info", ck).stdout
         m = re.search(r"step\s+(\d+)", info)
         if not check(m is not None, f"no step in {info}"):
@@ -480,6 +499,35 @@ def test_interrupt():
         check(da is not None and da == db, f"continued after {sig.name}: digests differ\n{da}\n{db}")
 
 
+def test_output():
+    """An output folder that already holds files of a run of the same name: the new
+    series lists only the files this run wrote (and says so); a folder the run cannot
+    write into is refused before any step."""
+    out = os.path.join(ARGS.work, "out")
+    two = SMALL.replace("[output]", """[[mesh]]
+generator = "sphere"
+centre = [3.0, 4.0, 4.0]
+radius = 1.5
+subdivisions = 1
+[output]""")
+    r = lbib("run", write("two.toml", two.replace('name = "small"', 'name = "same"')), "-q", "--steps", "4",
+             "--vtk-every", "2", "--out", out)
+    check(r.returncode == 0, f"two-mesh run: {r.stderr}")
+    r = lbib("run", write("one.toml", SMALL.replace('name = "small"', 'name = "same"')), "--steps", "2",
+             "--vtk-every", "2", "--out", out)
+    check(r.returncode == 0 and "note:" in r.stderr and "lists only the files it writes" in r.stderr,
+          f"rerun into the same folder: {r.stderr}")
+    files = [d.get("file") for d in ET.parse(os.path.join(out, "same.pvd")).getroot().iter("DataSet")]
+    check(files == ["same_000000.vti", "same_000000_mesh1.vtp", "same_000002.vti", "same_000002_mesh1.vtp"],
+          f"the series lists {files}")
+    check(os.path.isfile(os.path.join(out, "same_000004.vti")), "the earlier run's files are kept")
+    m = re.search(r"; (\d+) files", r.stdout)
+    check(m is not None and int(m.group(1)) == 5, f"files counted in the summary: {r.stdout}")  # 4 VTK + .pvd
+    # /proc exists and no one may create files in it: refused before stepping.
+    r = lbib("run", write("small.toml", SMALL), "-q", "--steps", "100000000", "--out", "/proc", timeout=20)
+    check(r.returncode != 0 and "cannot write into the output folder" in r.stderr, f"--out /proc: {r.stderr}")
+
+
 GROUPS = {
     "scenes": test_scenes,
     "builtin_match": test_builtin_match,
@@ -488,6 +536,7 @@ GROUPS = {
     "info": test_info,
     "restart": test_restart,
     "interrupt": test_interrupt,
+    "output": test_output,
 }
 
 

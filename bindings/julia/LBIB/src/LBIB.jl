@@ -24,7 +24,7 @@ using Libdl
 include("libLBIB.jl")
 
 export Sim, LbibError, FieldView, step!, copy_field, view_field, set_field!, set_option!, get_option,
-       set_boundary!, set_solid!, add_mesh!, add_sphere!, add_rbc!, add_ellipsoid!, load_mesh!, remove_mesh!,
+       set_boundary!, boundary, set_solid!, add_mesh!, add_sphere!, add_rbc!, add_ellipsoid!, load_mesh!, remove_mesh!,
        mesh_ids, mesh_size, positions, velocities, forces, set_forces!, set_positions!, set_anchors!,
        set_velocities!, set_reference!, eval_forces, triangles, set_mesh!, get_mesh, write_vtk, save_checkpoint,
        load_checkpoint, generation, step_count, report
@@ -209,12 +209,16 @@ function set_option!(s::Sim, key, value)
     return s
 end
 
-"Read an integer or real option back (vector options have no getter)."
+"Read an option back: an integer, a real, or a 3-vector (`:body_force`)."
 function get_option(s::Sim, key)
     k = _key("LBIB_OPT_", key)
     if get(OPTION_KIND, k, :int) === :real
         r = Ref{Float64}(0)
         check(lbib_sim_get_real(s, k, r))
+    elseif get(OPTION_KIND, k, :int) === :vec3
+        v = zeros(Float64, 3)
+        check(lbib_sim_get_vec3(s, k, v))
+        return v
     else
         r = Ref{Int64}(0)
         check(lbib_sim_get_int(s, k, r))
@@ -235,6 +239,14 @@ end
 `face` `:xmin`…`:zmax` (or `LBIB_FACE_*`), `kind` `:periodic`, `:wall`, `:moving_wall`
 (or `LBIB_BC_*`); a moving wall takes its 3 velocity components.
 """
+"`(kind, velocity)` of a face: an `LBIB_BC_*` value and the wall velocity (zeros unless moving)."
+function boundary(s::Sim, face)
+    kind = Ref{Int32}(0)
+    v = zeros(Float64, 3)
+    check(lbib_sim_get_boundary(s, _key("LBIB_FACE_", face), kind, v))
+    return kind[], v
+end
+
 function set_boundary!(s::Sim, face, kind, velocity=nothing)
     f = _key("LBIB_FACE_", face)
     b = _key("LBIB_BC_", kind)

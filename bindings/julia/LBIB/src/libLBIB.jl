@@ -173,7 +173,9 @@ const _SYMBOLS = (
     :lbib_sim_set_vec3,
     :lbib_sim_get_int,
     :lbib_sim_get_real,
+    :lbib_sim_get_vec3,
     :lbib_sim_set_boundary,
+    :lbib_sim_get_boundary,
     :lbib_sim_set_solid,
     :lbib_sim_step,
     :lbib_sim_get_step,
@@ -397,6 +399,20 @@ function lbib_sim_get_real(sim, key, out)
 end
 
 """
+    lbib_sim_get_vec3(sim, key, out) -> Int32
+
+`int32_t lbib_sim_get_vec3(const lbib_sim *sim, int32_t key, double out[3])`
+
+Reads a 3-vector option (LBIB_OPT_BODY_FORCE) back into out [out], 3 doubles.
+Returns LBIB_OK, LBIB_EINVAL.
+"""
+function lbib_sim_get_vec3(sim, key, out)
+    p = @inbounds _FPTRS[13]
+    p == C_NULL && _unresolved(:lbib_sim_get_vec3)
+    @ccall $p(sim::Ptr{lbib_sim}, key::Int32, out::Ptr{Float64})::Int32
+end
+
+"""
     lbib_sim_set_boundary(sim, face, kind, velocity) -> Int32
 
 `int32_t lbib_sim_set_boundary(lbib_sim *sim, int32_t face, int32_t kind, const double velocity[3])`
@@ -411,9 +427,24 @@ Returns LBIB_OK, LBIB_EINVAL, LBIB_ESTATE (changing the kind after the first
 step; a moving wall's velocity may change at any time).
 """
 function lbib_sim_set_boundary(sim, face, kind, velocity)
-    p = @inbounds _FPTRS[13]
+    p = @inbounds _FPTRS[14]
     p == C_NULL && _unresolved(:lbib_sim_set_boundary)
     @ccall $p(sim::Ptr{lbib_sim}, face::Int32, kind::Int32, velocity::Ptr{Float64})::Int32
+end
+
+"""
+    lbib_sim_get_boundary(sim, face, kind, velocity) -> Int32
+
+`int32_t lbib_sim_get_boundary(const lbib_sim *sim, int32_t face, int32_t *kind, double velocity[3])`
+
+Reads one face's boundary back: *kind [out] (lbib_boundary) and, if velocity is
+not NULL, the wall velocity [out] (3 doubles, zeros unless LBIB_BC_MOVING_WALL).
+Returns LBIB_OK, LBIB_EINVAL (NULL sim or kind, face out of range).
+"""
+function lbib_sim_get_boundary(sim, face, kind, velocity)
+    p = @inbounds _FPTRS[15]
+    p == C_NULL && _unresolved(:lbib_sim_get_boundary)
+    @ccall $p(sim::Ptr{lbib_sim}, face::Int32, kind::Ptr{Int32}, velocity::Ptr{Float64})::Int32
 end
 
 """
@@ -426,7 +457,7 @@ nonzero = solid. Populations of cells that turn fluid are set to equilibrium
 at rest. Returns LBIB_OK, LBIB_EINVAL, LBIB_ESTATE (after the first step).
 """
 function lbib_sim_set_solid(sim, mask, len)
-    p = @inbounds _FPTRS[14]
+    p = @inbounds _FPTRS[16]
     p == C_NULL && _unresolved(:lbib_sim_set_solid)
     @ccall $p(sim::Ptr{lbib_sim}, mask::Ptr{UInt8}, len::Int64)::Int32
 end
@@ -453,7 +484,7 @@ to the state of the last passed check (LBIB_REPORT_LAST_GOOD_STEP), never a
 half-updated one; without it, it stays at the last completed step.
 """
 function lbib_sim_step(sim, nsteps)
-    p = @inbounds _FPTRS[15]
+    p = @inbounds _FPTRS[17]
     p == C_NULL && _unresolved(:lbib_sim_step)
     @ccall $p(sim::Ptr{lbib_sim}, nsteps::Int64)::Int32
 end
@@ -466,7 +497,7 @@ end
 Number of completed steps into *out. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_sim_get_step(sim, out)
-    p = @inbounds _FPTRS[16]
+    p = @inbounds _FPTRS[18]
     p == C_NULL && _unresolved(:lbib_sim_get_step)
     @ccall $p(sim::Ptr{lbib_sim}, out::Ptr{Int64})::Int32
 end
@@ -479,7 +510,7 @@ end
 Grid size into *nx, *ny, *nz (any of them may be NULL). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_sim_get_size(sim, nx, ny, nz)
-    p = @inbounds _FPTRS[17]
+    p = @inbounds _FPTRS[19]
     p == C_NULL && _unresolved(:lbib_sim_get_size)
     @ccall $p(sim::Ptr{lbib_sim}, nx::Ptr{Int64}, ny::Ptr{Int64}, nz::Ptr{Int64})::Int32
 end
@@ -498,7 +529,7 @@ field + spread membrane forces); before the first step, body force + host field.
 Solid cells read ρ = 0, u = 0. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_sim_copy_field(sim, field, dst, len)
-    p = @inbounds _FPTRS[18]
+    p = @inbounds _FPTRS[20]
     p == C_NULL && _unresolved(:lbib_sim_copy_field)
     @ccall $p(sim::Ptr{lbib_sim}, field::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -515,7 +546,7 @@ density, which persists and is added in every later step until set again.
 src [in] len doubles, finite. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_sim_set_field(sim, field, src, len)
-    p = @inbounds _FPTRS[19]
+    p = @inbounds _FPTRS[21]
     p == C_NULL && _unresolved(:lbib_sim_set_field)
     @ccall $p(sim::Ptr{lbib_sim}, field::Int32, src::Ptr{Float64}, len::Int64)::Int32
 end
@@ -533,7 +564,7 @@ destruction. Not thread-safe against other calls on the same handle.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_sim_view_field(sim, field, out, len, generation)
-    p = @inbounds _FPTRS[20]
+    p = @inbounds _FPTRS[22]
     p == C_NULL && _unresolved(:lbib_sim_view_field)
     @ccall $p(sim::Ptr{lbib_sim}, field::Int32, out::Ptr{Ptr{Float64}}, len::Ptr{Int64}, generation::Ptr{UInt64})::Int32
 end
@@ -548,7 +579,7 @@ that changes the simulation, so a view taken at generation g is valid while the
 generation is still g. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_sim_get_generation(sim, out)
-    p = @inbounds _FPTRS[21]
+    p = @inbounds _FPTRS[23]
     p == C_NULL && _unresolved(:lbib_sim_get_generation)
     @ccall $p(sim::Ptr{lbib_sim}, out::Ptr{UInt64})::Int32
 end
@@ -571,7 +602,7 @@ Returns LBIB_OK, LBIB_EINVAL (the message names the first offending vertex,
 triangle or edge).
 """
 function lbib_mesh_add(sim, xyz, nverts, tris, ntris, out_id)
-    p = @inbounds _FPTRS[22]
+    p = @inbounds _FPTRS[24]
     p == C_NULL && _unresolved(:lbib_mesh_add)
     @ccall $p(sim::Ptr{lbib_sim}, xyz::Ptr{Float64}, nverts::Int64, tris::Ptr{Int32}, ntris::Int64, out_id::Ptr{Int32})::Int32
 end
@@ -589,7 +620,7 @@ one size share one copy of it, see lbib_mesh_set_reference); so for
 lbib_mesh_add_rbc and lbib_mesh_add_ellipsoid. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_add_sphere(sim, centre, radius, subdivisions, out_id)
-    p = @inbounds _FPTRS[23]
+    p = @inbounds _FPTRS[25]
     p == C_NULL && _unresolved(:lbib_mesh_add_sphere)
     @ccall $p(sim::Ptr{lbib_sim}, centre::Ptr{Float64}, radius::Float64, subdivisions::Int32, out_id::Ptr{Int32})::Int32
 end
@@ -604,7 +635,7 @@ symmetry along z, built from the icosphere of `subdivisions` (see docs/membrane.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_add_rbc(sim, centre, radius, subdivisions, out_id)
-    p = @inbounds _FPTRS[24]
+    p = @inbounds _FPTRS[26]
     p == C_NULL && _unresolved(:lbib_mesh_add_rbc)
     @ccall $p(sim::Ptr{lbib_sim}, centre::Ptr{Float64}, radius::Float64, subdivisions::Int32, out_id::Ptr{Int32})::Int32
 end
@@ -618,7 +649,7 @@ Adds an axis-aligned ellipsoid with semi-axes semi_axes [in] (each > 0), built
 from the icosphere of `subdivisions`. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_add_ellipsoid(sim, centre, semi_axes, subdivisions, out_id)
-    p = @inbounds _FPTRS[25]
+    p = @inbounds _FPTRS[27]
     p == C_NULL && _unresolved(:lbib_mesh_add_ellipsoid)
     @ccall $p(sim::Ptr{lbib_sim}, centre::Ptr{Float64}, semi_axes::Ptr{Float64}, subdivisions::Int32, out_id::Ptr{Int32})::Int32
 end
@@ -635,7 +666,7 @@ Returns LBIB_OK, LBIB_EINVAL (NULL path, invalid surface), LBIB_EIO (cannot
 open or read), LBIB_EFORMAT (malformed content; the message gives file:line).
 """
 function lbib_mesh_load(sim, path, out_id)
-    p = @inbounds _FPTRS[26]
+    p = @inbounds _FPTRS[28]
     p == C_NULL && _unresolved(:lbib_mesh_load)
     @ccall $p(sim::Ptr{lbib_sim}, path::Cstring, out_id::Ptr{Int32})::Int32
 end
@@ -658,7 +689,7 @@ the generated shape around the origin. LBIB_MESH_REFERENCE_SHARERS counts sharer
 Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle).
 """
 function lbib_mesh_set_reference(sim, id, xyz, len)
-    p = @inbounds _FPTRS[27]
+    p = @inbounds _FPTRS[29]
     p == C_NULL && _unresolved(:lbib_mesh_set_reference)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, xyz::Ptr{Float64}, len::Int64)::Int32
 end
@@ -671,7 +702,7 @@ end
 Number of meshes into *out. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_count(sim, out)
-    p = @inbounds _FPTRS[28]
+    p = @inbounds _FPTRS[30]
     p == C_NULL && _unresolved(:lbib_mesh_count)
     @ccall $p(sim::Ptr{lbib_sim}, out::Ptr{Int64})::Int32
 end
@@ -685,7 +716,7 @@ Ids of all meshes in increasing order into dst [out], len = lbib_mesh_count.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_get_ids(sim, dst, len)
-    p = @inbounds _FPTRS[29]
+    p = @inbounds _FPTRS[31]
     p == C_NULL && _unresolved(:lbib_mesh_get_ids)
     @ccall $p(sim::Ptr{lbib_sim}, dst::Ptr{Int32}, len::Int64)::Int32
 end
@@ -699,7 +730,7 @@ Vertex and triangle counts of mesh id (either pointer may be NULL).
 Returns LBIB_OK, LBIB_EINVAL (unknown id).
 """
 function lbib_mesh_get_size(sim, id, nverts, ntris)
-    p = @inbounds _FPTRS[30]
+    p = @inbounds _FPTRS[32]
     p == C_NULL && _unresolved(:lbib_mesh_get_size)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, nverts::Ptr{Int64}, ntris::Ptr{Int64})::Int32
 end
@@ -713,7 +744,7 @@ Copies the triangles (after any orientation fix) into dst [out], len = 3*ntris.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_triangles(sim, id, dst, len)
-    p = @inbounds _FPTRS[31]
+    p = @inbounds _FPTRS[33]
     p == C_NULL && _unresolved(:lbib_mesh_copy_triangles)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Int32}, len::Int64)::Int32
 end
@@ -726,7 +757,7 @@ end
 Removes mesh id and frees it. Returns LBIB_OK, LBIB_EINVAL (unknown id).
 """
 function lbib_mesh_remove(sim, id)
-    p = @inbounds _FPTRS[32]
+    p = @inbounds _FPTRS[34]
     p == C_NULL && _unresolved(:lbib_mesh_remove)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32)::Int32
 end
@@ -740,7 +771,7 @@ Sets an integer mesh key (LBIB_MESH_MODEL). Elastic models need a closed surface
 Returns LBIB_OK, LBIB_EINVAL, LBIB_ENOTSUP.
 """
 function lbib_mesh_set_int(sim, id, key, value)
-    p = @inbounds _FPTRS[33]
+    p = @inbounds _FPTRS[35]
     p == C_NULL && _unresolved(:lbib_mesh_set_int)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, key::Int32, value::Int64)::Int32
 end
@@ -753,7 +784,7 @@ end
 Reads an integer mesh key into *out. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_get_int(sim, id, key, out)
-    p = @inbounds _FPTRS[34]
+    p = @inbounds _FPTRS[36]
     p == C_NULL && _unresolved(:lbib_mesh_get_int)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, key::Int32, out::Ptr{Int64})::Int32
 end
@@ -769,7 +800,7 @@ m >= 0 (finite); with Γ = +inf and m = 0 (the defaults) the nodes follow the fl
 exactly as without them. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_set_real(sim, id, key, value)
-    p = @inbounds _FPTRS[35]
+    p = @inbounds _FPTRS[37]
     p == C_NULL && _unresolved(:lbib_mesh_set_real)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, key::Int32, value::Float64)::Int32
 end
@@ -783,7 +814,7 @@ Reads a real mesh key (moduli or observables, see lbib_mesh_key) into *out.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_get_real(sim, id, key, out)
-    p = @inbounds _FPTRS[36]
+    p = @inbounds _FPTRS[38]
     p == C_NULL && _unresolved(:lbib_mesh_get_real)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, key::Int32, out::Ptr{Float64})::Int32
 end
@@ -798,7 +829,7 @@ every later step adds them to the model forces until they are set again (set
 zeros to remove them). Returns LBIB_OK, LBIB_EINVAL (NaN/inf names the node).
 """
 function lbib_mesh_set_forces(sim, id, f, len)
-    p = @inbounds _FPTRS[37]
+    p = @inbounds _FPTRS[39]
     p == C_NULL && _unresolved(:lbib_mesh_set_forces)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, f::Ptr{Float64}, len::Int64)::Int32
 end
@@ -813,7 +844,7 @@ support). The reference shape and tether anchors are not moved.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_set_positions(sim, id, xyz, len)
-    p = @inbounds _FPTRS[38]
+    p = @inbounds _FPTRS[40]
     p == C_NULL && _unresolved(:lbib_mesh_set_positions)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, xyz::Ptr{Float64}, len::Int64)::Int32
 end
@@ -833,7 +864,7 @@ the call is refused. Returns LBIB_OK, LBIB_EINVAL (NaN/inf names the node; a mes
 without node mass).
 """
 function lbib_mesh_set_velocities(sim, id, v, len)
-    p = @inbounds _FPTRS[39]
+    p = @inbounds _FPTRS[41]
     p == C_NULL && _unresolved(:lbib_mesh_set_velocities)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, v::Ptr{Float64}, len::Int64)::Int32
 end
@@ -848,7 +879,7 @@ doubles: how a host drives a rigid obstacle along a prescribed path.
 Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_set_anchors(sim, id, xyz, len)
-    p = @inbounds _FPTRS[40]
+    p = @inbounds _FPTRS[42]
     p == C_NULL && _unresolved(:lbib_mesh_set_anchors)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, xyz::Ptr{Float64}, len::Int64)::Int32
 end
@@ -867,7 +898,7 @@ before that step and v_prev2 the step before (the reaction to the nodes' last
 acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_positions(sim, id, dst, len)
-    p = @inbounds _FPTRS[41]
+    p = @inbounds _FPTRS[43]
     p == C_NULL && _unresolved(:lbib_mesh_copy_positions)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -886,7 +917,7 @@ before that step and v_prev2 the step before (the reaction to the nodes' last
 acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_velocities(sim, id, dst, len)
-    p = @inbounds _FPTRS[42]
+    p = @inbounds _FPTRS[44]
     p == C_NULL && _unresolved(:lbib_mesh_copy_velocities)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -905,7 +936,7 @@ before that step and v_prev2 the step before (the reaction to the nodes' last
 acceleration, docs/design.md). Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_copy_forces(sim, id, dst, len)
-    p = @inbounds _FPTRS[43]
+    p = @inbounds _FPTRS[45]
     p == C_NULL && _unresolved(:lbib_mesh_copy_forces)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -919,7 +950,7 @@ Model forces at the current positions, without stepping and without the host
 forces, into dst [out], len = 3*nverts. Returns LBIB_OK, LBIB_EINVAL.
 """
 function lbib_mesh_eval_forces(sim, id, dst, len)
-    p = @inbounds _FPTRS[44]
+    p = @inbounds _FPTRS[46]
     p == C_NULL && _unresolved(:lbib_mesh_eval_forces)
     @ccall $p(sim::Ptr{lbib_sim}, id::Int32, dst::Ptr{Float64}, len::Int64)::Int32
 end
@@ -938,7 +969,7 @@ number is stored as TimeValue. path_prefix [in] NUL-terminated, copied.
 Returns LBIB_OK, LBIB_EINVAL (NULL or empty prefix), LBIB_EIO.
 """
 function lbib_write_vtk(sim, path_prefix)
-    p = @inbounds _FPTRS[45]
+    p = @inbounds _FPTRS[47]
     p == C_NULL && _unresolved(:lbib_write_vtk)
     @ccall $p(sim::Ptr{lbib_sim}, path_prefix::Cstring)::Int32
 end
@@ -955,7 +986,7 @@ A simulation loaded from it continues bit-identically.
 Returns LBIB_OK, LBIB_EINVAL (NULL path), LBIB_EIO.
 """
 function lbib_checkpoint_save(sim, path)
-    p = @inbounds _FPTRS[46]
+    p = @inbounds _FPTRS[48]
     p == C_NULL && _unresolved(:lbib_checkpoint_save)
     @ccall $p(sim::Ptr{lbib_sim}, path::Cstring)::Int32
 end
@@ -972,7 +1003,7 @@ LBIB_EFORMAT (not a checkpoint, other format version, truncated, corrupted,
 inconsistent sizes; the message says which).
 """
 function lbib_checkpoint_load(out, path)
-    p = @inbounds _FPTRS[47]
+    p = @inbounds _FPTRS[49]
     p == C_NULL && _unresolved(:lbib_checkpoint_load)
     @ccall $p(out::Ptr{Ptr{lbib_sim}}, path::Cstring)::Int32
 end
