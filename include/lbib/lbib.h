@@ -141,8 +141,11 @@ enum lbib_report {
     LBIB_REPORT_MASS_DRIFT = 103,     /* (mass − mass at the first step) / mass at the first step */
     LBIB_REPORT_FORCE_BALANCE = 104,  /* |Σ_X f(X) − Σ of the forces that went in| / Σ |forces|:
                                          momentum balance of the last step's spreading (round-off) */
-    LBIB_REPORT_MAX_NODE_SPEED = 105, /* largest node speed of the last step */
-    LBIB_REPORT_LAST_GOOD_STEP = 106, /* step of the last passed full guard check (or of the start) */
+    LBIB_REPORT_MAX_NODE_SPEED = 105, /* largest node speed of the last step (0 before this
+                                         simulation's first step, after a load too) */
+    LBIB_REPORT_LAST_GOOD_STEP = 106, /* step a failing step returns to: the last passed full guard
+                                         check, or the last change made from outside (a loaded
+                                         checkpoint included), or the start */
     /* Wall-clock seconds spent in lbib_sim_step since the simulation was created (or
      * loaded), in total and by part of the step; the parts sum to about the total.
      * Cheap to keep (a clock read per part per step); for profiling a scene. */
@@ -315,8 +318,12 @@ LBIB_API int32_t lbib_sim_get_vec3(const lbib_sim *sim, int32_t key, double out[
  *                 axis (setting it on one face sets the axis periodic)
  *   velocity [in] wall velocity (3 doubles, the component normal to the face must
  *                 be 0, |u| < 0.3) for LBIB_BC_MOVING_WALL; NULL otherwise
- * Returns LBIB_OK, LBIB_EINVAL, LBIB_ESTATE (changing the kind after the first
- * step; a moving wall's velocity may change at any time). */
+ * A wall on one face of a periodic axis makes the opposite face a wall too (an
+ * axis is periodic or walled); lbib_sim_get_boundary reads the faces back.
+ * Returns LBIB_OK, LBIB_EINVAL (also: a nonzero velocity for a kind that does not
+ * move; a wall that would cut a mesh node off the fluid, as lbib_mesh_add refuses),
+ * LBIB_ESTATE (changing the kind after the first step; a moving wall's velocity
+ * may change at any time). */
 LBIB_API int32_t lbib_sim_set_boundary(lbib_sim *sim, int32_t face, int32_t kind,
                                        const double velocity[3]);
 /* Reads one face's boundary back: *kind [out] (lbib_boundary) and, if velocity is
@@ -327,7 +334,8 @@ LBIB_API int32_t lbib_sim_get_boundary(const lbib_sim *sim, int32_t face, int32_
 
 /* Marks solid cells (bounce-back obstacles). mask [in] len = nx*ny*nz bytes,
  * nonzero = solid. Populations of cells that turn fluid are set to equilibrium
- * at rest. Returns LBIB_OK, LBIB_EINVAL, LBIB_ESTATE (after the first step). */
+ * at rest. Returns LBIB_OK, LBIB_EINVAL (also: a mask that leaves a mesh node
+ * without a fluid cell in its stencil), LBIB_ESTATE (after the first step). */
 LBIB_API int32_t lbib_sim_set_solid(lbib_sim *sim, const uint8_t *mask, int64_t len);
 
 /* Advances the simulation by nsteps ≥ 0 time steps (the order of one step is
@@ -431,7 +439,8 @@ LBIB_API int32_t lbib_mesh_add_ellipsoid(lbib_sim *sim, const double centre[3],
  * chosen by extension) and adds it as lbib_mesh_add does.
  *   path [in] NUL-terminated file name, copied.
  * Returns LBIB_OK, LBIB_EINVAL (NULL path, invalid surface), LBIB_EIO (cannot
- * open or read), LBIB_EFORMAT (malformed content; the message gives file:line). */
+ * open or read), LBIB_EFORMAT (malformed content; the message gives file:line),
+ * LBIB_ENOTSUP (an extension other than .off, .ply, .stl). */
 LBIB_API int32_t lbib_mesh_load(lbib_sim *sim, const char *path, int32_t *out_id);
 
 /* Sets the reference (stress-free) shape of a surface mesh, xyz [in] 3*nverts
@@ -444,7 +453,8 @@ LBIB_API int32_t lbib_mesh_load(lbib_sim *sim, const char *path, int32_t *out_id
  * or how it is turned). The results are the same bits either way. The generators
  * (lbib_mesh_add_sphere, _rbc, _ellipsoid) do this themselves: their reference is
  * the generated shape around the origin. LBIB_MESH_REFERENCE_SHARERS counts sharers.
- * Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle). */
+ * Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle, a
+ * reference inside out: negative enclosed volume with the mesh's outward triangles). */
 LBIB_API int32_t lbib_mesh_set_reference(lbib_sim *sim, int32_t id, const double *xyz, int64_t len);
 
 /* Number of meshes into *out. Returns LBIB_OK, LBIB_EINVAL. */

@@ -165,7 +165,7 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
     bad(e.what());
   }
   s.mass0_ = guard[7];
-  s.last_good_step_ = int64_t(guard[8]);
+  // (guard[8], the last good step, is saved but not used: see below.)
   const auto faces = r.get_array<double>("faces", 24);
   std::array<fluid::FaceBc, 6> fb;
   for (int k = 0; k < 6; ++k) {
@@ -286,6 +286,9 @@ std::unique_ptr<Simulation> Simulation::load_checkpoint(const std::string& path)
   if (s.force_field_active() != !s.force_.empty()) bad("force field presence");
   s.last_body_ = {last_body[0], last_body[1], last_body[2]};
   s.step_ = r.get_value<int64_t>("step");
+  // A loaded simulation has no copy of the last good state it was saved with: a step
+  // that fails returns to the state as loaded, which is therefore its last good one.
+  s.last_good_step_ = s.step_;
   if (s.step_ < 0) bad("step");
   return sim;
 }

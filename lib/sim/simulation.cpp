@@ -33,7 +33,8 @@ Simulation::Simulation(int64_t nx, int64_t ny, int64_t nz) {
   if (nx < 1 || ny < 1 || nz < 1)
     fail(LBIB_EINVAL, "grid size must be >= 1 in every direction, got ", nx, " x ", ny, " x ", nz);
   // Two population sets of 19 values on the padded block must be addressable.
-  const double padded = double(nx + 2) * double(ny + 2) * double(nz + 2);
+  // (n + 2 in double: in int64 it overflows for sizes near INT64_MAX.)
+  const double padded = (double(nx) + 2.0) * (double(ny) + 2.0) * (double(nz) + 2.0);
   const double bytes = padded * 19.0 * 2.0 * sizeof(double);
   if (nx > (int64_t(1) << 30) || ny > (int64_t(1) << 30) || nz > (int64_t(1) << 30) ||
       bytes > double(std::numeric_limits<int64_t>::max() / 4))
@@ -115,12 +116,12 @@ void Simulation::set_threads(int64_t n) {
 }
 
 void Simulation::set_precision(int64_t p) {
-  host_changed_state();
   if (p != LBIB_PRECISION_DOUBLE && p != LBIB_PRECISION_FLOAT)
     fail(LBIB_EINVAL, "precision must be LBIB_PRECISION_DOUBLE (0) or LBIB_PRECISION_FLOAT (1), got ", p);
   refuse_after_start("precision");
   const bool want_float = p == LBIB_PRECISION_FLOAT;
   if (want_float == single_precision()) return;
+  host_changed_state();  // (a refused call keeps the guards' copy: it changed nothing)
   // Carry the populations over (they are all at their initial state before step 1).
   if (want_float) {
     auto f = std::make_unique<fluid::Fluid<float>>(grid_);
@@ -193,6 +194,11 @@ void Simulation::set_boundary(int face, fluid::BcKind kind, const double* veloci
   if (kind == fluid::BcKind::MovingWall) {
     check_wall_velocity(face, velocity);
     u = {velocity[0], velocity[1], velocity[2]};
+  } else if (velocity && (velocity[0] != 0.0 || velocity[1] != 0.0 || velocity[2] != 0.0)) {
+    // (a velocity that would be ignored: most likely MOVING_WALL was meant)
+    fail(LBIB_EINVAL, "face ", face_name(face), ": a velocity (", velocity[0], ", ", velocity[1], ", ", velocity[2],
+         ") is given for a ", kind == fluid::BcKind::Wall ? "WALL" : "PERIODIC",
+         " boundary, which does not move: use LBIB_BC_MOVING_WALL, or pass NULL");
   }
   auto faces = this->faces();
   const int other = face ^ 1;
@@ -210,17 +216,25 @@ void Simulation::set_boundary(int face, fluid::BcKind kind, const double* veloci
         fail(LBIB_ESTATE, "changing the boundary kind of face ", face_name(f),
              " changes the lattice and is refused after the first step (step ", step_, ")");
   }
+  ibm::Domain d = domain();
+  for (int a = 0; a < 3; ++a) d.periodic[a] = next[2 * a].kind == fluid::BcKind::Periodic;
+  const std::string change = std::string("a wall on ") + face_name(face);
+  refuse_meshes_cut_off(d, change.c_str());
   with_fluid([&](auto& fl) { fl.set_faces(next); });
   touch();
 }
 
 void Simulation::set_solid(const uint8_t* mask, int64_t len) {
-  host_changed_state();
   if (!mask) fail(LBIB_EINVAL, "mask is NULL");
   check_length("mask", len, grid_.cells());
   refuse_after_start("a solid mask");
   std::vector<uint8_t> m(mask, mask + len);
-  for (auto& b : m) b = b ? 1 : 0;
+  bool any = false;
+  for (auto& b : m) any = (b = b ? 1 : 0) || any;
+  ibm::Domain next = domain();
+  next.solid = any ? m.data() : nullptr;
+  refuse_meshes_cut_off(next, "the solid mask");
+  host_changed_state();
   with_fluid([&](auto& fl) { fl.set_solid(m); });
   if (!host_force_.empty())
     for (int64_t c = 0; c < grid_.cells(); ++c)
@@ -245,7 +259,10 @@ ibm::Domain Simulation::domain() const {
 // Index of the first node beyond a wall plane (x_a < −1/2 or > n_a − 1/2 on a wall
 // axis), or -1; `face` receives the wall crossed.
 int64_t Simulation::first_outside(const double* x, int64_t n, int* face) const {
-  const ibm::Domain d = domain();
+  return first_outside(domain(), x, n, face);
+}
+
+int64_t Simulation::first_outside(const ibm::Domain& d, const double* x, int64_t n, int* face) const {
   for (int64_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) {
       if (d.periodic[a]) continue;
@@ -273,6 +290,30 @@ void Simulation::refuse_outside(const char* what, int32_t id, const double* x, i
          status == LBIB_EUNSTABLE ? " at step " + std::to_string(step_) : std::string());
   fail(status, "vertex ", out, " at (", p[0], ", ", p[1], ", ", p[2], ") ", what, " beyond the wall ",
        face_name(face), " (walls lie half a spacing outside the first and last fluid node)");
+}
+
+// A change of the geometry to d (walls or solids) must leave every node of every
+// mesh inside the walls and with fluid in its stencil, as lbib_mesh_add requires:
+// refused otherwise, before anything changes (the step would fail on it later).
+void Simulation::refuse_meshes_cut_off(const ibm::Domain& d, const char* change) const {
+  for (const auto& [id, m] : meshes_) {
+    int face = 0;
+    const int64_t out = first_outside(d, m.x.data(), m.nodes(), &face);
+    if (out >= 0) {
+      const double* p = m.x.data() + 3 * out;
+      fail(LBIB_EINVAL, change, " would put mesh ", id, " node ", out, " at (", p[0], ", ", p[1], ", ", p[2],
+           ") beyond the wall ", face_name(face),
+           " (walls lie half a spacing outside the first and last fluid node): move or remove the mesh first");
+    }
+    const int64_t bad = ibm::dispatch(stencil_, [&](auto tag) {
+      return ibm::first_unsupported<decltype(tag)::value>(d, m.x.data(), m.nodes());
+    });
+    if (bad >= 0) {
+      const double* p = m.x.data() + 3 * bad;
+      fail(LBIB_EINVAL, change, " would leave mesh ", id, " node ", bad, " at (", p[0], ", ", p[1], ", ", p[2],
+           ") without a fluid cell in its stencil: move or remove the mesh first");
+    }
+  }
 }
 
 // ---- forces ---------------------------------------------------------------------
@@ -522,7 +563,6 @@ void Simulation::copy_field(int field, double* dst, int64_t len) const {
 }
 
 void Simulation::set_field(int field, const double* src, int64_t len) {
-  host_changed_state();
   const int nc = components(field);
   if (!src) fail(LBIB_EINVAL, "source buffer is NULL");
   check_length("field buffer", len, grid_.cells() * nc);
@@ -543,6 +583,7 @@ void Simulation::set_field(int field, const double* src, int64_t len) {
              std::sqrt(usq));
     }
   }
+  host_changed_state();  // (after the checks: a refused call keeps the guards' copy)
   if (field == LBIB_FIELD_FORCE) {
     host_force_.assign(src, src + len);
     force_incremental_ = false;
@@ -589,7 +630,6 @@ void Simulation::totals(double& mass, double momentum[3]) const {
 // ---- meshes ---------------------------------------------------------------------------
 
 int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, const std::vector<double>* reference) {
-  host_changed_state();
   const int64_t n = int64_t(x.size() / 3);
   if (n < 1) fail(LBIB_EINVAL, "a mesh needs at least one vertex");
   // Closed, manifold, outward oriented (an inverted surface is flipped).
@@ -632,6 +672,7 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, co
   if (next_mesh_id_ == std::numeric_limits<int32_t>::max()) fail(LBIB_ENOMEM, "mesh ids exhausted");
   const int32_t id = next_mesh_id_++;
   const bool was_active = force_field_active();
+  host_changed_state();  // (after the checks: a refused call keeps the guards' copy)
   meshes_.emplace(id, std::move(m));
   index_reference(id, true);
   if (!was_active && step_ == 0) refresh_static_force();
@@ -696,8 +737,8 @@ const Mesh& Simulation::mesh(int32_t id) const {
 }
 
 void Simulation::remove_mesh(int32_t id) {
-  host_changed_state();
   mesh(id);
+  host_changed_state();
   index_reference(id, false);
   meshes_.erase(id);
   force_incremental_ = false;
@@ -865,7 +906,6 @@ void Simulation::set_mesh_forces(int32_t id, const double* f, int64_t len) {
 }
 
 void Simulation::set_mesh_positions(int32_t id, const double* x, int64_t len) {
-  host_changed_state();
   Mesh& m = mesh_mut(id);
   if (!x) fail(LBIB_EINVAL, "mesh ", id, ": position buffer is NULL");
   check_length("position buffer", len, 3 * m.nodes());
@@ -879,6 +919,7 @@ void Simulation::set_mesh_positions(int32_t id, const double* x, int64_t len) {
   if (bad >= 0)
     fail(LBIB_EINVAL, "mesh ", id, " node ", bad, " at (", x[3 * bad], ", ", x[3 * bad + 1], ", ", x[3 * bad + 2],
          ") has no fluid cell in its stencil (inside a solid or beyond a wall)");
+  host_changed_state();
   m.x.assign(x, x + len);
   m.held_valid = false;  // held model forces (membrane interval) no longer stand
   touch();
@@ -918,6 +959,14 @@ void Simulation::set_mesh_reference(int32_t id, const double* x, int64_t len) {
   if (!x) fail(LBIB_EINVAL, "mesh ", id, ": reference buffer is NULL");
   if (!m.membrane) fail(LBIB_EINVAL, "mesh ", id, ": marker points have no reference shape");
   check_length("reference buffer", len, 3 * m.nodes());
+  for (int64_t i = 0; i < m.nodes(); ++i)
+    if (!finite3(x + 3 * i)) fail(LBIB_EINVAL, "mesh ", id, " node ", i, ": reference position is not finite");
+  // The mesh's triangles are outward; a reference they enclose negatively is its
+  // mirror image (every reference angle and normal inverted), not a shape of it.
+  const double v_ref = membrane::enclosed_volume(membrane::TriMesh{{}, m.tri}, x);
+  if (!(v_ref > 0.0))
+    fail(LBIB_EINVAL, "mesh ", id, ": the reference shape is inside out or flat (enclosed volume ", v_ref,
+         " with the mesh's outward triangles): a mirror image of the mesh is not a reference of it");
   try {
     const std::vector<double> xv(x, x + len);
     const membrane::Membrane* o = same_reference(m.tri, xv, &m);

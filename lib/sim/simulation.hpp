@@ -244,6 +244,8 @@ class Simulation {
   void check_length(const char* what, int64_t len, int64_t expected) const;
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;
+  int64_t first_outside(const ibm::Domain& d, const double* x, int64_t n, int* face) const;
+  void refuse_meshes_cut_off(const ibm::Domain& d, const char* change) const;
   void refuse_outside(const char* what, int32_t id, const double* x, int64_t n, int32_t status) const;
 
   fluid::Grid grid_;
@@ -296,7 +298,12 @@ class Simulation {
   void take_snapshot();
   // The host replaced part of the state: the next step starts a new good state.
   // (Called first; a refused call then only costs the next step a fresh copy.)
-  void host_changed_state() { snapshot_.reset(); }
+  // A change from outside: the guards' copy of the state no longer stands, and a
+  // step that fails returns to the state as changed (its copy is taken first).
+  void host_changed_state() {
+    snapshot_.reset();
+    last_good_step_ = step_;
+  }
   [[noreturn]] void unstable(const std::string& what);
   std::string check_guards() const;
   GuardLimits guard_;

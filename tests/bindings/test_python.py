@@ -83,6 +83,20 @@ def test_viscous_coupling_keys_by_name_and_momentum():
         assert np.abs(m * (v - vprev)).max() > 1e-3 * np.abs(f).max()  # the reaction term matters
 
 
+def test_body_force_and_boundaries_read_back():
+    """get_option("body_force") and boundary(face): what was set; a wall on one face
+    walls the other face of the axis; a shape beyond int64 is refused before C sees it."""
+    with lbib.Sim((6, 6, 6), body_force=(1e-6, 0, -2e-6)) as sim:
+        np.testing.assert_array_equal(sim.get_option("body_force"), [1e-6, 0, -2e-6])
+        sim.set_boundary("zmax", "moving_wall", (0.01, 0, 0))
+        kind, v = sim.boundary("zmax")
+        assert kind == lbib.LBIB_BC_MOVING_WALL and list(v) == [0.01, 0, 0]
+        assert sim.boundary("zmin")[0] == lbib.LBIB_BC_WALL
+        assert sim.boundary("xmin")[0] == lbib.LBIB_BC_PERIODIC
+    with pytest.raises(lbib.InvalidArgumentError):
+        lbib.Sim((2**64 + 8, 8, 8))
+
+
 def test_launched_particle_first_step():
     """velocities = ... sets a massive node's v(t); in the first step the fluid is at
     rest, so the implicit drag gives v(1) = m v0 / (m + friction)."""
@@ -410,6 +424,18 @@ REFUSALS = [
     ("negative temperature", lambda s, m: s.set_option("temperature", -1e-5), lbib.InvalidArgumentError,
      ["TEMPERATURE"]),
     ("infinite node mass", lambda s, m: m.set("node_mass", math.inf), lbib.InvalidArgumentError, ["NODE_MASS"]),
+    ("nsteps beyond int64", lambda s, m: s.step(2**64 + 3), lbib.InvalidArgumentError, ["nsteps", "64-bit"]),
+    ("nsteps a float", lambda s, m: s.step(2.5), lbib.InvalidArgumentError, ["nsteps", "integer"]),
+    ("mesh id beyond int32", lambda s, m: s.mesh(2**32 + 1), lbib.InvalidArgumentError, ["mesh id", "32-bit"]),
+    ("seed beyond int64", lambda s, m: s.set_option("seed", 2**63), lbib.InvalidArgumentError, ["seed", "64-bit"]),
+    ("subdivisions beyond int32", lambda s, m: s.add_sphere((4, 4, 4), 2.0, 2**32 + 1), lbib.InvalidArgumentError,
+     ["subdivisions"]),
+    ("triangle index beyond int32", lambda s, m: s.add_mesh([[1, 1, 1], [2, 1, 1], [1, 2, 1]], [[0, 1, 2 + 2**32]]),
+     lbib.InvalidArgumentError, ["32-bit"]),
+    ("float triangle index", lambda s, m: s.add_mesh([[1, 1, 1], [2, 1, 1], [1, 2, 1]], [[0, 1, 0.7]]),
+     lbib.InvalidArgumentError, ["integers"]),
+    ("velocity for a wall", lambda s, m: s.set_boundary("ymin", "wall", (0.01, 0, 0)), lbib.InvalidArgumentError,
+     ["MOVING_WALL"]),
     ("velocities of massless nodes", lambda s, m: setattr(m, "velocities", np.zeros((2, 3))),
      lbib.InvalidArgumentError, ["lbib_mesh_set_velocities", "no mass"]),
     ("elastic model on points", lambda s, m: setattr(m, "model", "skalak"), lbib.InvalidArgumentError,

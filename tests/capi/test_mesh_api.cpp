@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +14,7 @@
 
 namespace {
 
+using lbib_test::copy3;
 using lbib_test::Sim;
 
 // A tetrahedron, outward oriented, well inside an 8^3 box.
@@ -109,6 +111,131 @@ TEST(MeshApi, RefusesBadInputAndChangesNothing) {
   LBIB_EXPECT_REFUSED(lbib_mesh_copy_triangles(s, id, tri_out, 11), LBIB_EINVAL, "length");
 
   expect_same(before, snap(s, id));
+}
+
+// A refused call changes nothing, the guards' copy of the last good state included:
+// after each of these, a failing step still returns to the last passed check.
+// A call that succeeds makes its own state the one to return to.
+TEST(MeshApi, RefusedCallsKeepTheLastGoodState) {
+  Sim s(8, 8, 8);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 5));
+  const double x[3] = {4.2, 3.9, 4.1}, f[3] = {1e-4, 0, 0};
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add(s, x, 1, nullptr, 0, &id));
+  LBIB_ASSERT_OK(lbib_mesh_set_forces(s, id, f, 3));
+  LBIB_ASSERT_OK(lbib_sim_step(s, 12));
+  auto last_good = [&] {
+    double g = -1;
+    EXPECT_EQ(lbib_sim_get_real(s, LBIB_REPORT_LAST_GOOD_STEP, &g), LBIB_OK);
+    return g;
+  };
+  EXPECT_EQ(last_good(), 10.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double bad[3] = {nan, 4, 4};
+  std::vector<uint8_t> mask(512, 0);
+  EXPECT_EQ(lbib_sim_set_field(s, LBIB_FIELD_DENSITY, nullptr, 512), LBIB_EINVAL);
+  EXPECT_EQ(lbib_sim_set_solid(s, mask.data(), 512), LBIB_ESTATE);
+  EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_PRECISION, LBIB_PRECISION_FLOAT), LBIB_ESTATE);
+  int32_t other = 0;
+  EXPECT_EQ(lbib_mesh_add(s, bad, 1, nullptr, 0, &other), LBIB_EINVAL);
+  EXPECT_EQ(lbib_mesh_remove(s, 77), LBIB_EINVAL);
+  EXPECT_EQ(lbib_mesh_set_positions(s, id, bad, 3), LBIB_EINVAL);
+  EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, 0.0), LBIB_EINVAL);
+  EXPECT_EQ(lbib_mesh_set_velocities(s, id, f, 3), LBIB_EINVAL);
+  EXPECT_EQ(last_good(), 10.0);
+  lbib_test::trip_and_roll_back(s, 10);  // (ends one step on, at 11)
+  // A change from outside that succeeds: the state as changed is the good one.
+  const auto now = copy3(s, id, lbib_mesh_copy_positions);
+  LBIB_ASSERT_OK(lbib_mesh_set_positions(s, id, now.data(), 3));
+  EXPECT_EQ(last_good(), 11.0);
+  lbib_test::trip_and_roll_back(s, 11);
+}
+
+// Walls and solids set after a mesh must leave its nodes inside the walls and with
+// fluid in their stencils, as lbib_mesh_add requires, or be refused (until now the
+// first step failed on it); a refused call leaves the faces and the mask as they were.
+TEST(MeshApi, WallsAndSolidsThatCutOffAMeshAreRefused) {
+  Sim s(8, 8, 8);
+  const double x[3] = {4.0, 4.0, 7.7};  // beyond a wall at z = 7.5
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add(s, x, 1, nullptr, 0, &id));
+  LBIB_EXPECT_REFUSED(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_WALL, nullptr), LBIB_EINVAL,
+                      "mesh 1 node 0");
+  EXPECT_NE(std::string(lbib_last_error()).find("ZMAX"), std::string::npos) << lbib_last_error();
+  int32_t kind = -1;
+  LBIB_ASSERT_OK(lbib_sim_get_boundary(s, LBIB_FACE_ZMAX, &kind, nullptr));
+  EXPECT_EQ(kind, LBIB_BC_PERIODIC);
+  LBIB_ASSERT_OK(lbib_sim_get_boundary(s, LBIB_FACE_ZMIN, &kind, nullptr));
+  EXPECT_EQ(kind, LBIB_BC_PERIODIC);
+  // A solid block around the node's φ2 stencil (cells 3..4 in x and y, 7 and 0 in z).
+  std::vector<uint8_t> mask(512, 0);
+  for (int z : {7, 0})
+    for (int y = 3; y <= 4; ++y)
+      for (int xx = 3; xx <= 4; ++xx) mask[size_t(xx + 8 * (y + 8 * z))] = 1;
+  LBIB_EXPECT_REFUSED(lbib_sim_set_solid(s, mask.data(), 512), LBIB_EINVAL, "without a fluid cell in its stencil");
+  std::vector<double> solid(512, -1.0);
+  LBIB_ASSERT_OK(lbib_sim_copy_field(s, LBIB_FIELD_SOLID, solid.data(), 512));
+  EXPECT_EQ(solid, std::vector<double>(512, 0.0));
+  // Elsewhere the same geometry is fine.
+  const double moved[3] = {4.0, 4.0, 4.0};
+  LBIB_ASSERT_OK(lbib_mesh_set_positions(s, id, moved, 3));
+  LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_WALL, nullptr));
+  LBIB_ASSERT_OK(lbib_sim_set_solid(s, mask.data(), 512));
+  LBIB_ASSERT_OK(lbib_sim_step(s, 3));
+}
+
+// The getters the setters had no counterpart of: body force and faces read back;
+// a wall on one face of a periodic axis walls the other; a velocity for a face that
+// does not move is refused.
+TEST(MeshApi, BodyForceAndBoundariesReadBack) {
+  Sim s(6, 6, 6);
+  double g[3] = {-1, -1, -1};
+  LBIB_ASSERT_OK(lbib_sim_get_vec3(s, LBIB_OPT_BODY_FORCE, g));
+  EXPECT_EQ(std::vector<double>(g, g + 3), std::vector<double>(3, 0.0));
+  const double g1[3] = {1e-6, -2e-6, 3e-6}, uw[3] = {0.01, -0.02, 0.0}, zero[3] = {0, 0, 0};
+  LBIB_ASSERT_OK(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, g1));
+  LBIB_ASSERT_OK(lbib_sim_get_vec3(s, LBIB_OPT_BODY_FORCE, g));
+  EXPECT_EQ(std::vector<double>(g, g + 3), std::vector<double>(g1, g1 + 3));
+  LBIB_EXPECT_REFUSED(lbib_sim_get_vec3(s, LBIB_OPT_TAU, g), LBIB_EINVAL, "not a vector option");
+  LBIB_EXPECT_REFUSED(lbib_sim_get_vec3(s, LBIB_OPT_BODY_FORCE, nullptr), LBIB_EINVAL, "NULL");
+  LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, uw));
+  int32_t kind = -1;
+  double u[3] = {-1, -1, -1};
+  LBIB_ASSERT_OK(lbib_sim_get_boundary(s, LBIB_FACE_ZMAX, &kind, u));
+  EXPECT_EQ(kind, LBIB_BC_MOVING_WALL);
+  EXPECT_EQ(std::vector<double>(u, u + 3), std::vector<double>(uw, uw + 3));
+  LBIB_ASSERT_OK(lbib_sim_get_boundary(s, LBIB_FACE_ZMIN, &kind, u));
+  EXPECT_EQ(kind, LBIB_BC_WALL);  // the other face of the axis
+  EXPECT_EQ(std::vector<double>(u, u + 3), std::vector<double>(3, 0.0));
+  LBIB_ASSERT_OK(lbib_sim_get_boundary(s, LBIB_FACE_XMIN, &kind, nullptr));
+  EXPECT_EQ(kind, LBIB_BC_PERIODIC);
+  LBIB_EXPECT_REFUSED(lbib_sim_get_boundary(s, 6, &kind, u), LBIB_EINVAL, "face");
+  LBIB_EXPECT_REFUSED(lbib_sim_get_boundary(s, LBIB_FACE_XMIN, nullptr, u), LBIB_EINVAL, "NULL");
+  LBIB_EXPECT_REFUSED(lbib_sim_get_boundary(nullptr, LBIB_FACE_XMIN, &kind, u), LBIB_EINVAL, "NULL");
+  LBIB_EXPECT_REFUSED(lbib_sim_set_boundary(s, LBIB_FACE_YMIN, LBIB_BC_WALL, uw), LBIB_EINVAL, "MOVING_WALL");
+  LBIB_ASSERT_OK(lbib_sim_get_boundary(s, LBIB_FACE_YMIN, &kind, nullptr));
+  EXPECT_EQ(kind, LBIB_BC_PERIODIC);
+  LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_YMIN, LBIB_BC_WALL, zero));  // a zero velocity is no velocity
+}
+
+// A reference shape the mesh's outward triangles enclose negatively (its mirror
+// image) would make every reference angle and normal inverted: refused.
+TEST(MeshApi, InsideOutReferenceIsRefused) {
+  Sim s(12, 12, 12);
+  const double c[3] = {6.0, 6.0, 6.0};
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add_sphere(s, c, 3.0, 1, &id));
+  auto x = copy3(s, id, lbib_mesh_copy_positions);
+  double v0 = 0;
+  LBIB_ASSERT_OK(lbib_mesh_get_real(s, id, LBIB_MESH_REF_VOLUME, &v0));
+  std::vector<double> mirrored = x;
+  for (size_t i = 2; i < mirrored.size(); i += 3) mirrored[i] = 12.0 - mirrored[i];
+  LBIB_EXPECT_REFUSED(lbib_mesh_set_reference(s, id, mirrored.data(), int64_t(mirrored.size())), LBIB_EINVAL,
+                      "inside out");
+  double v = 0;
+  LBIB_ASSERT_OK(lbib_mesh_get_real(s, id, LBIB_MESH_REF_VOLUME, &v));
+  EXPECT_EQ(v, v0);
+  LBIB_ASSERT_OK(lbib_mesh_set_reference(s, id, x.data(), int64_t(x.size())));
 }
 
 TEST(MeshApi, NodeBeyondWallIsRefused) {

@@ -125,6 +125,32 @@ TEST(Checkpoint, RestartIsBitIdentical) {
   lbib_sim_destroy(resumed);
 }
 
+// A loaded simulation keeps no copy of the good state it was saved with (checkpoints
+// hold one state): a step that fails returns to the state as loaded, and
+// LBIB_REPORT_LAST_GOOD_STEP says so from the load on, not the saved simulation's
+// last check.
+TEST(Checkpoint, LoadedStateIsTheLastGoodOne) {
+  const std::string path = temp_dir() + "/last_good.lbchk";
+  Sim s(8, 8, 8);
+  ASSERT_EQ(lbib_sim_set_int(s, LBIB_OPT_GUARD_INTERVAL, 5), LBIB_OK);
+  const double x[3] = {4.2, 3.9, 4.1}, f[3] = {1e-4, 0, 0};
+  int32_t id = 0;
+  ASSERT_EQ(lbib_mesh_add(s, x, 1, nullptr, 0, &id), LBIB_OK);
+  ASSERT_EQ(lbib_mesh_set_forces(s, id, f, 3), LBIB_OK);
+  ASSERT_EQ(lbib_sim_step(s, 13), LBIB_OK);
+  double good = 0;
+  ASSERT_EQ(lbib_sim_get_real(s, LBIB_REPORT_LAST_GOOD_STEP, &good), LBIB_OK);
+  EXPECT_EQ(good, 10.0);
+  ASSERT_EQ(lbib_checkpoint_save(s, path.c_str()), LBIB_OK) << lbib_last_error();
+  lbib_sim* loaded = nullptr;
+  ASSERT_EQ(lbib_checkpoint_load(&loaded, path.c_str()), LBIB_OK) << lbib_last_error();
+  ASSERT_EQ(lbib_sim_get_real(loaded, LBIB_REPORT_LAST_GOOD_STEP, &good), LBIB_OK);
+  EXPECT_EQ(good, 13.0);
+  lbib_test::trip_and_roll_back(loaded, 13);
+  lbib_test::trip_and_roll_back(s, 10);  // the original keeps its own copy
+  lbib_sim_destroy(loaded);
+}
+
 // Meshes that share one copy of the reference data still do after a load (the
 // checkpoint holds each mesh's reference coordinates; equal bits are found again),
 // and the resumed run is the straight one to the bit.

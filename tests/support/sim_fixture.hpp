@@ -76,6 +76,15 @@ class Sim {
   lbib_sim* h_ = nullptr;
 };
 
+// One mesh's 3-per-node array (positions, velocities, forces) through its copy call.
+inline std::vector<double> copy3(lbib_sim* s, int32_t id, int32_t (*fn)(const lbib_sim*, int32_t, double*, int64_t)) {
+  int64_t nv = 0;
+  EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
+  std::vector<double> v(static_cast<size_t>(3 * nv));
+  EXPECT_EQ(fn(s, id, v.data(), 3 * nv), LBIB_OK) << lbib_last_error();
+  return v;
+}
+
 // Trips the node-speed guard on the next step of a simulation whose last good
 // check was at step `good`, and checks that the step returns there; then steps once
 // more with the default limit (step `good` again). The state after must be the one

@@ -25,17 +25,9 @@
 
 namespace {
 
+using lbib_test::copy3;
 using lbib_test::Sim;
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::vector<double> copy3(lbib_sim* s, int32_t id,
-                          int32_t (*fn)(const lbib_sim*, int32_t, double*, int64_t)) {
-  int64_t nv = 0;
-  EXPECT_EQ(lbib_mesh_get_size(s, id, &nv, nullptr), LBIB_OK);
-  std::vector<double> v(static_cast<size_t>(3 * nv));
-  EXPECT_EQ(fn(s, id, v.data(), 3 * nv), LBIB_OK) << lbib_last_error();
-  return v;
-}
 
 // A Skalak capsule with a persistent, uneven host load in a periodic box with a body
 // force: every node has a different force, so 1/Γ acts on every one differently.

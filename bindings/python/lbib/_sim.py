@@ -39,13 +39,29 @@ MODELS = {"none": C.LBIB_MODEL_NONE, "tether": C.LBIB_MODEL_TETHER, "skalak": C.
           "neo_hookean": C.LBIB_MODEL_NEO_HOOKEAN}
 
 
+_RANGE = {32: (-(2**31), 2**31 - 1), 64: (-(2**63), 2**63 - 1)}
+
+
+def _int(v, what, bits=64):
+    """v as a Python int that fits the C integer it is passed as (ctypes would wrap
+    2**64 + 3 to 3 without a word); a float or other non-integer is refused too."""
+    if isinstance(v, np.bool_):
+        v = bool(v)
+    if not isinstance(v, (int, np.integer)):  # (bool is an int: True is 1)
+        raise C.InvalidArgumentError(f"{what} must be an integer, got {v!r}", C.LBIB_EINVAL)
+    lo, hi = _RANGE[bits]
+    if not lo <= int(v) <= hi:
+        raise C.InvalidArgumentError(f"{what} = {int(v)} does not fit a {bits}-bit integer", C.LBIB_EINVAL)
+    return int(v)
+
+
 def _key(table, what, k):
     if isinstance(k, str):
         try:
             return table[k.lower()]
         except KeyError:
             raise C.InvalidArgumentError(f"unknown {what} {k!r}; one of {sorted(table)}", C.LBIB_EINVAL) from None
-    return int(k)
+    return _int(k, what, 32)
 
 
 def _doubles(a):
@@ -103,7 +119,7 @@ class Sim:
     """
 
     def __init__(self, shape, **options):
-        nx, ny, nz = (int(n) for n in shape)
+        nx, ny, nz = (_int(n, "shape") for n in shape)
         ptr = C.SimPtr()
         check(capi.lbib_sim_create(byref(ptr), nx, ny, nz))
         self._h = _Handle(ptr)
@@ -192,7 +208,7 @@ class Sim:
         else:  # int, or a key unknown to the bindings: let the library judge it
             if isinstance(value, str):
                 value = _key(OPTION_VALUES.get(k, {}), f"value of option {key!r}", value)
-            check(capi.lbib_sim_set_int(self._ptr, k, int(value)))
+            check(capi.lbib_sim_set_int(self._ptr, k, _int(value, f"option {key!r}")))
 
     def get_option(self, key):
         """Read an option back: a float, an int, or for vector options ("body_force") a
@@ -241,7 +257,7 @@ class Sim:
 
     # ---- stepping and fields ----
     def step(self, nsteps=1):
-        check(capi.lbib_sim_step(self._ptr, int(nsteps)))
+        check(capi.lbib_sim_step(self._ptr, _int(nsteps, "nsteps")))
 
     def copy(self, field):
         """A copy of a field as a NumPy array (nz, ny, nx, 3) or (nz, ny, nx)."""
@@ -271,7 +287,13 @@ class Sim:
         if triangles is None or np.size(triangles) == 0:
             check(capi.lbib_mesh_add(self._ptr, px, x.size // 3, None, 0, byref(out)))
         else:
-            t = np.ascontiguousarray(triangles, dtype=np.int32)
+            t0 = np.asarray(triangles)
+            # (indices as given: a float index or one beyond int32 would be cut silently)
+            if t0.size and not np.issubdtype(t0.dtype, np.integer):
+                raise C.InvalidArgumentError(f"triangle indices must be integers, got {t0.dtype}", C.LBIB_EINVAL)
+            if t0.size and (t0.min() < _RANGE[32][0] or t0.max() > _RANGE[32][1]):
+                raise C.InvalidArgumentError("a triangle index does not fit a 32-bit integer", C.LBIB_EINVAL)
+            t = np.ascontiguousarray(t0, dtype=np.int32)
             if t.size % 3:
                 raise C.InvalidArgumentError(f"triangles need 3 indices each, got {t.size}", C.LBIB_EINVAL)
             check(capi.lbib_mesh_add(self._ptr, px, x.size // 3, t.ctypes.data_as(POINTER(c_int32)), t.size // 3,
@@ -282,7 +304,7 @@ class Sim:
         """An icosphere of 10*4^k + 2 nodes (k = subdivisions)."""
         c, pc = _vec3(centre, "centre")
         out = c_int32()
-        check(capi.lbib_mesh_add_sphere(self._ptr, pc, float(radius), int(subdivisions),
+        check(capi.lbib_mesh_add_sphere(self._ptr, pc, float(radius), _int(subdivisions, "subdivisions", 32),
                                         byref(out)))
         return Mesh(self, out.value)
 
@@ -290,7 +312,7 @@ class Sim:
         """A biconcave red blood cell, axis along z."""
         c, pc = _vec3(centre, "centre")
         out = c_int32()
-        check(capi.lbib_mesh_add_rbc(self._ptr, pc, float(radius), int(subdivisions),
+        check(capi.lbib_mesh_add_rbc(self._ptr, pc, float(radius), _int(subdivisions, "subdivisions", 32),
                                      byref(out)))
         return Mesh(self, out.value)
 
@@ -298,7 +320,7 @@ class Sim:
         c, pc = _vec3(centre, "centre")
         a, pa = _vec3(semi_axes, "semi_axes")
         out = c_int32()
-        check(capi.lbib_mesh_add_ellipsoid(self._ptr, pc, pa, int(subdivisions), byref(out)))
+        check(capi.lbib_mesh_add_ellipsoid(self._ptr, pc, pa, _int(subdivisions, "subdivisions", 32), byref(out)))
         return Mesh(self, out.value)
 
     def load_mesh(self, path):
@@ -309,7 +331,7 @@ class Sim:
 
     def mesh(self, id):
         """The Mesh of an id (checked: an unknown id raises InvalidArgumentError)."""
-        m = Mesh(self, int(id))
+        m = Mesh(self, _int(id, "mesh id", 32))
         m.size  # noqa: B018 -- raises for an unknown id
         return m
 
@@ -337,7 +359,7 @@ class Mesh:
 
     def __init__(self, sim, id):
         self.sim = sim
-        self.id = int(id)
+        self.id = _int(id, "mesh id", 32)
 
     def __repr__(self):
         return f"<lbib.Mesh {self.id} of {self.sim!r}>"

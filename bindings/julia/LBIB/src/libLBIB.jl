@@ -423,8 +423,12 @@ kind     [in] lbib_boundary; LBIB_BC_PERIODIC must be set on both faces of an
 axis (setting it on one face sets the axis periodic)
 velocity [in] wall velocity (3 doubles, the component normal to the face must
 be 0, |u| < 0.3) for LBIB_BC_MOVING_WALL; NULL otherwise
-Returns LBIB_OK, LBIB_EINVAL, LBIB_ESTATE (changing the kind after the first
-step; a moving wall's velocity may change at any time).
+A wall on one face of a periodic axis makes the opposite face a wall too (an
+axis is periodic or walled); lbib_sim_get_boundary reads the faces back.
+Returns LBIB_OK, LBIB_EINVAL (also: a nonzero velocity for a kind that does not
+move; a wall that would cut a mesh node off the fluid, as lbib_mesh_add refuses),
+LBIB_ESTATE (changing the kind after the first step; a moving wall's velocity
+may change at any time).
 """
 function lbib_sim_set_boundary(sim, face, kind, velocity)
     p = @inbounds _FPTRS[14]
@@ -454,7 +458,8 @@ end
 
 Marks solid cells (bounce-back obstacles). mask [in] len = nx*ny*nz bytes,
 nonzero = solid. Populations of cells that turn fluid are set to equilibrium
-at rest. Returns LBIB_OK, LBIB_EINVAL, LBIB_ESTATE (after the first step).
+at rest. Returns LBIB_OK, LBIB_EINVAL (also: a mask that leaves a mesh node
+without a fluid cell in its stencil), LBIB_ESTATE (after the first step).
 """
 function lbib_sim_set_solid(sim, mask, len)
     p = @inbounds _FPTRS[16]
@@ -663,7 +668,8 @@ Reads a mesh file (OFF; PLY ASCII or binary little endian; STL ASCII or binary,
 chosen by extension) and adds it as lbib_mesh_add does.
 path [in] NUL-terminated file name, copied.
 Returns LBIB_OK, LBIB_EINVAL (NULL path, invalid surface), LBIB_EIO (cannot
-open or read), LBIB_EFORMAT (malformed content; the message gives file:line).
+open or read), LBIB_EFORMAT (malformed content; the message gives file:line),
+LBIB_ENOTSUP (an extension other than .off, .ply, .stl).
 """
 function lbib_mesh_load(sim, path, out_id)
     p = @inbounds _FPTRS[28]
@@ -686,7 +692,8 @@ type, give each the same array (the shape around the origin, say: only the shape
 or how it is turned). The results are the same bits either way. The generators
 (lbib_mesh_add_sphere, _rbc, _ellipsoid) do this themselves: their reference is
 the generated shape around the origin. LBIB_MESH_REFERENCE_SHARERS counts sharers.
-Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle).
+Returns LBIB_OK, LBIB_EINVAL (marker points, degenerate reference triangle, a
+reference inside out: negative enclosed volume with the mesh's outward triangles).
 """
 function lbib_mesh_set_reference(sim, id, xyz, len)
     p = @inbounds _FPTRS[29]
