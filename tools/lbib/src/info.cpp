@@ -2,6 +2,7 @@
 
 #include <lbib/lbib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -89,6 +90,19 @@ int info_vtk(const std::string& path, const std::string& head) {
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
   if (!ec) std::printf("  size        %s\n", bytes(size).c_str());
+  // Every VTK XML file ends with </VTKFile>: one cut short (a copy that stopped, a
+  // full disk) does not, whatever its header says.
+  {
+    std::ifstream in(path, std::ios::binary);
+    const std::streamoff tail = std::streamoff(std::min<std::uintmax_t>(ec ? 0 : size, 256));
+    in.seekg(-tail, std::ios::end);
+    std::string end(std::size_t(tail), '\0');
+    in.read(&end[0], tail);
+    if (!in || end.find("</VTKFile>") == std::string::npos) {
+      std::printf("  complete    NO: the file does not end with </VTKFile> (cut short?)\n");
+      return kExitFailure;
+    }
+  }
 
   if (type == "Collection") {
     std::size_t n = 0, missing = 0;

@@ -84,20 +84,36 @@ int main(int argc, char** argv) {
   o_file->excludes(o_name);
   run->add_option("--out", ro.out_dir, "Output folder, created after the scene is checked")
       ->capture_default_str();
+  // (CLI11's NonNegativeNumber says "not in range 0 to 1.79...e308" for -1 and for
+  // text alike: a count is checked as one.)
+  const CLI::Validator count(
+      [](std::string& v) -> std::string {
+        std::size_t used = 0;
+        long long n = 0;
+        try {
+          n = std::stoll(v, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != v.size()) return "'" + v + "' is not an integer";
+        if (n < 0) return "'" + v + "' is negative: give a count >= 0";
+        return {};
+      },
+      "COUNT>=0");
   auto* o_steps =
       run->add_option("--steps", steps, "Total steps of the run (overrides [run] steps)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(count);
   auto* o_vtk = run->add_option("--vtk-every", vtk_every,
                                 "Steps between VTK files, 0 = none (overrides [output] every)")
-                    ->check(CLI::NonNegativeNumber);
+                    ->check(count);
   auto* o_chk =
       run->add_option("--checkpoint-every", chk_every,
                       "Steps between checkpoints, 0 = none (overrides [run] checkpoint_every)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(count);
   run->add_option("--restart", ro.restart, "Continue from this checkpoint (of the same scene)");
   auto* o_threads =
       run->add_option("--threads", threads, "OpenMP threads (overrides [fluid] threads)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(count);
   run->add_flag("--quiet,-q", ro.quiet,
                 "No progress and no description: the one-line summary only");
   run->add_flag("--dry-run", ro.dry_run, "Check and describe the scene; run and write nothing");

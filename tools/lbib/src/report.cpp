@@ -80,7 +80,7 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
     << num(e.tau) << " (nu " << num(e.nu) << ")";
   if (collision == LBIB_COLLISION_TRT) o << ", magic " << num(magic);
   o << ", " << (precision == LBIB_PRECISION_FLOAT ? "float" : "double") << " populations";
-  if (threads > 0) o << ", " << threads << " threads";
+  if (threads > 0) o << ", " << threads << (threads == 1 ? " thread" : " threads");
   if (balance == 0) o << ", even split of the planes";
   double kT = 0;
   int64_t seed = 0;
@@ -143,8 +143,8 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
     if (*e.u_max * std::sqrt(3.0) > 0.3) o << "  WARNING: above 0.3, compressibility errors grow";
     o << "\n";
   } else if (sc.body_force) {
-    o << "  Mach     not known before the run (a body force without walls); the summary gives the "
-         "measured one\n";
+    o << "  Mach     not known before the run (a body force not along a channel between walls); "
+         "the summary gives the measured one\n";
   }
   for (const auto& m : b.meshes) {
     if (!e.shear_rate || m.radius <= 0) continue;

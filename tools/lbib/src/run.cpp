@@ -568,6 +568,8 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   const auto t0 = Clock::now();
   double stepping = 0;
   if (vtk_every > 0 && start == 0) out.write_vtk(sim, 0);
+  // A run of 0 steps still ends with its last-step checkpoint (step 0).
+  if (chk_every > 0 && start == 0 && steps == 0) out.write_checkpoint(sim, out.prefix(0) + ".lbchk");
 
   std::string failure;
   int64_t chunk = 1;
@@ -664,9 +666,13 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
     for (int k = 0; k < 7; ++k) lbib_sim_get_real(sim, LBIB_REPORT_TIME_STEP + k, &tp[k]);
     if (tp[0] > 0) {
       auto pc = [&](double v) { return num(100.0 * v / tp[0], 2) + " %"; };
-      std::printf("  step parts  fluid %s, membrane forces %s, spreading %s, interpolation %s, guards %s%s\n",
-                  pc(tp[3]).c_str(), pc(tp[1]).c_str(), pc(tp[2]).c_str(), pc(tp[4]).c_str(), pc(tp[5]).c_str(),
-                  tp[6] > 0 ? (", threads waiting " + pc(tp[6])).c_str() : "");
+      if (b.meshes.empty())  // (the IBM parts are then only the step's own overhead)
+        std::printf("  step parts  fluid %s, guards %s, the rest (set-up of each step) %s\n", pc(tp[3]).c_str(),
+                    pc(tp[5]).c_str(), pc(std::max(0.0, tp[0] - tp[3] - tp[5])).c_str());
+      else
+        std::printf("  step parts  fluid %s, node forces %s, spreading %s, interpolation %s, guards %s%s\n",
+                    pc(tp[3]).c_str(), pc(tp[1]).c_str(), pc(tp[2]).c_str(), pc(tp[4]).c_str(), pc(tp[5]).c_str(),
+                    tp[6] > 0 ? (", threads waiting " + pc(tp[6])).c_str() : "");
     }
     // The library's self-report: how close each method is to where it fails.
     double margin = 0, balance = 0;

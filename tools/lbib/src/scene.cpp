@@ -520,6 +520,10 @@ void read_scene(Parser& p, const toml::table& root) {
       f.bad("viscosity", "give tau or viscosity (nu = (tau - 1/2)/3), not both");
     if (auto c = f.choice("collision", kCollisions)) sc.collision = int32_t(*c);
     sc.trt_magic = f.real("trt_magic");
+    // A key the scene's collision does not use is a sign of a wrong collision.
+    if (sc.trt_magic && sc.collision && *sc.collision != LBIB_COLLISION_TRT)
+      f.bad("trt_magic", "is used by collision = \"trt\" only (this scene's is \"" +
+                             kCollisions[std::size_t(*sc.collision)] + "\")");
     if (auto c = f.choice("precision", kPrecisions))
       sc.precision = *c == 0 ? LBIB_PRECISION_DOUBLE : LBIB_PRECISION_FLOAT;
     sc.threads = f.integer("threads", INT64_MIN, "an integer (0 = OpenMP's default)");

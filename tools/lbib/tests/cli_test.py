@@ -167,6 +167,9 @@ BAD = [
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'node_mass = -1  # <-\n',
      "mesh[1].node_mass", "NODE_MASS must be finite and >= 0"),
+    ("TRT magic parameter with BGK",
+     '[domain]\nsize = [8, 8, 8]\n[fluid]\ncollision = "bgk"\ntrt_magic = 0.25  # <-\n',
+     "fluid.trt_magic", 'used by collision = "trt" only'),
     ("modulus the model does not take",
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'model = "tether"\nks = 0.1  # <-\n',
@@ -269,7 +272,9 @@ def test_bad_scenes():
     for args, words in [(["run"], "give a scene file or --scene"),
                         (["run", "--scene", "nope"], "no built-in scene nope"),
                         (["run", "x.toml", "--scene", "poiseuille"], "excludes"),
-                        (["run", "--scene", "poiseuille", "--steps", "-1"], "--steps"),
+                        (["run", "--scene", "poiseuille", "--steps", "-1"], "'-1' is negative"),
+                        (["run", "--scene", "poiseuille", "--steps", "abc"], "'abc' is not an integer"),
+                        (["run", "--scene", "poiseuille", "--threads", "1.5"], "'1.5' is not an integer"),
                         (["run", "missing.toml"], "cannot read the scene file"),
                         (["frobnicate"], "")]:
         r = lbib(*args)
@@ -389,6 +394,18 @@ def test_info():
     r = lbib("info", os.path.join(ARGS.work, "held", "small_000006.lbchk"))
     check(r.returncode == 0 and "stencil phi4, membrane forces every 3 steps" in r.stdout,
           f"info of a held run: {r.stdout} {r.stderr}")
+    # A VTK file cut short is reported, whatever its header says.
+    with open(os.path.join(out, "small_000020.vti"), "rb") as f:
+        head = f.read(400)
+    cut = os.path.join(ARGS.work, "cut.vti")
+    with open(cut, "wb") as f:
+        f.write(head)
+    r = lbib("info", cut)
+    check(r.returncode == 1 and "does not end with </VTKFile>" in r.stdout, f"info of a cut file: {r.returncode} {r.stdout}")
+    # A run of 0 steps still writes its last-step checkpoint.
+    r = lbib("run", scene, "--steps", "0", "--checkpoint-every", "5", "-q", "--out", os.path.join(ARGS.work, "zero"))
+    check(r.returncode == 0 and os.path.isfile(os.path.join(ARGS.work, "zero", "small_000000.lbchk")),
+          f"0 steps with checkpoints: {r.returncode} {r.stderr} {os.listdir(os.path.join(ARGS.work, 'zero'))}")
     junk = write("junk.bin", "not a checkpoint at all\n")
     r = lbib("info", junk)
     check(r.returncode == 2 and "junk.bin" in r.stderr and "LBIB_E" in r.stderr, f"info junk: {r.stderr}")
