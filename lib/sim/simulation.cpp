@@ -27,6 +27,13 @@ const char* face_name(int face) {
   return face >= 0 && face < 6 ? names[face] : "?";
 }
 
+// Positions are kept as given (periodic images are not wrapped into the box): beyond
+// 1e9 lattice units a double keeps fewer than 7 digits of the offset within a cell.
+constexpr double kFarPosition = 1e9;
+bool near_box(const double* p) {
+  return std::fabs(p[0]) <= kFarPosition && std::fabs(p[1]) <= kFarPosition && std::fabs(p[2]) <= kFarPosition;
+}
+
 }  // namespace
 
 Simulation::Simulation(int64_t nx, int64_t ny, int64_t nz) {
@@ -118,9 +125,9 @@ void Simulation::set_threads(int64_t n) {
 void Simulation::set_precision(int64_t p) {
   if (p != LBIB_PRECISION_DOUBLE && p != LBIB_PRECISION_FLOAT)
     fail(LBIB_EINVAL, "precision must be LBIB_PRECISION_DOUBLE (0) or LBIB_PRECISION_FLOAT (1), got ", p);
-  refuse_after_start("precision");
   const bool want_float = p == LBIB_PRECISION_FLOAT;
-  if (want_float == single_precision()) return;
+  if (want_float == single_precision()) return;  // (no change: fine at any time, as for boundaries)
+  refuse_after_start("precision");
   host_changed_state();  // (a refused call keeps the guards' copy: it changed nothing)
   // Carry the populations over (they are all at their initial state before step 1).
   if (want_float) {
@@ -637,10 +644,15 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, co
   membrane::validate_surface(surface);
   x = std::move(surface.x);
   tri = std::move(surface.tri);
-  for (int64_t i = 0; i < n; ++i)
-    if (!finite3(&x[size_t(3 * i)]))
-      fail(LBIB_EINVAL, "vertex ", i, " has a non-finite coordinate (", x[size_t(3 * i)], ", ", x[size_t(3 * i + 1)],
-           ", ", x[size_t(3 * i + 2)], ")");
+  for (int64_t i = 0; i < n; ++i) {
+    const double* p = &x[size_t(3 * i)];
+    if (!finite3(p))
+      fail(LBIB_EINVAL, "vertex ", i, " has a non-finite coordinate (", p[0], ", ", p[1], ", ", p[2], ")");
+    if (!near_box(p))
+      fail(LBIB_EINVAL, "vertex ", i, " at (", p[0], ", ", p[1], ", ", p[2], ") is more than ", kFarPosition,
+           " lattice units from the origin (periodic images are not wrapped into the box; that far out the "
+           "stencil weights would lose their digits)");
+  }
   const int64_t nt = int64_t(tri.size() / 3);
   for (int64_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {
@@ -910,7 +922,9 @@ void Simulation::set_mesh_positions(int32_t id, const double* x, int64_t len) {
   if (!x) fail(LBIB_EINVAL, "mesh ", id, ": position buffer is NULL");
   check_length("position buffer", len, 3 * m.nodes());
   for (int64_t i = 0; i < m.nodes(); ++i)
-    if (!finite3(x + 3 * i)) fail(LBIB_EINVAL, "mesh ", id, " node ", i, ": position is not finite");
+    if (!finite3(x + 3 * i) || !near_box(x + 3 * i))
+      fail(LBIB_EINVAL, "mesh ", id, " node ", i, ": position is not finite or more than ", kFarPosition,
+           " lattice units from the origin");
   refuse_outside("lies", id, x, m.nodes(), LBIB_EINVAL);
   const ibm::Domain dom = domain();
   const int64_t bad = ibm::dispatch(stencil_, [&](auto tag) {

@@ -218,6 +218,28 @@ TEST(MeshApi, BodyForceAndBoundariesReadBack) {
   LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_YMIN, LBIB_BC_WALL, zero));  // a zero velocity is no velocity
 }
 
+// Positions are not wrapped into a periodic box; so far out that a double keeps too
+// few digits of the offset within a cell they are refused, at every stencil (φ2 had
+// called them "inside a solid", φ3/φ4 accepted them and the step found NaN).
+TEST(MeshApi, FarPositionsAreRefusedAtEveryStencil) {
+  for (int32_t stencil : {LBIB_STENCIL_PHI2, LBIB_STENCIL_PHI3, LBIB_STENCIL_PHI4, LBIB_STENCIL_PHI4C}) {
+    Sim s(8, 8, 8);
+    LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_STENCIL, stencil));
+    const double far[3] = {1e19, 4, 4}, wrapped[3] = {4.0 + 8e6, 4, 4 - 8e6}, near[3] = {4, 4, 4};
+    int32_t id = 0;
+    LBIB_EXPECT_REFUSED(lbib_mesh_add(s, far, 1, nullptr, 0, &id), LBIB_EINVAL, "lattice units from the origin");
+    LBIB_ASSERT_OK(lbib_mesh_add(s, wrapped, 1, nullptr, 0, &id));  // a million periods out is fine
+    LBIB_EXPECT_REFUSED(lbib_mesh_set_positions(s, id, far, 3), LBIB_EINVAL, "lattice units from the origin");
+    LBIB_ASSERT_OK(lbib_mesh_set_positions(s, id, near, 3));
+    LBIB_ASSERT_OK(lbib_sim_step(s, 2));
+  }
+  // (An unchanged precision after the first step is no change, as an unchanged boundary kind is not.)
+  Sim s(4, 4, 4);
+  LBIB_ASSERT_OK(lbib_sim_step(s, 1));
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_PRECISION, LBIB_PRECISION_DOUBLE));
+  LBIB_EXPECT_REFUSED(lbib_sim_set_int(s, LBIB_OPT_PRECISION, LBIB_PRECISION_FLOAT), LBIB_ESTATE, "first step");
+}
+
 // A reference shape the mesh's outward triangles enclose negatively (its mirror
 // image) would make every reference angle and normal inverted: refused.
 TEST(MeshApi, InsideOutReferenceIsRefused) {
