@@ -194,6 +194,13 @@ MeshInfo add_mesh(const Scene& sc, lbib_sim* sim, const MeshSpec& m,
   if (m.node_mass)
     check_scene(sc, lbib_mesh_set_real(sim, id, LBIB_MESH_NODE_MASS, *m.node_mass),
                 m.key + ".node_mass");
+  if (m.velocity) {
+    int64_t nv = 0;
+    check_run(lbib_mesh_get_size(sim, id, &nv, nullptr), "lbib_mesh_get_size");
+    std::vector<double> v(std::size_t(3 * nv));
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = (*m.velocity)[i % 3];
+    check_scene(sc, lbib_mesh_set_velocities(sim, id, v.data(), 3 * nv), m.key + ".velocity");
+  }
   if (!(mi.bound_radius > 0)) {  // a file of one point, say: check what was added
     check_walls(sc, mi, at);
     for (const auto& other : before) check_overlap(sc, other, mi, at);

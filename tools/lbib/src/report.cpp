@@ -194,6 +194,11 @@ std::string describe(const Scene& sc, const Built& b, lbib_sim* sim, int64_t sta
       // Viscous coupling: a friction is a force per velocity, a mass a mass.
       if (ms.friction) row(ms.key + " friction", *ms.friction, rho * dx * dx * dx / dt, "kg/s");
       if (ms.node_mass) row(ms.key + " node_mass", *ms.node_mass, rho * dx * dx * dx, "kg");
+      if (ms.velocity) {
+        const double speed = std::sqrt((*ms.velocity)[0] * (*ms.velocity)[0] + (*ms.velocity)[1] * (*ms.velocity)[1] +
+                                       (*ms.velocity)[2] * (*ms.velocity)[2]);
+        row(ms.key + " |velocity|", speed, dx / dt, "m/s");
+      }
     }
   }
   return o.str();

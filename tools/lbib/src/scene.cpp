@@ -398,7 +398,7 @@ void read_mesh(Parser& p, const toml::table& tbl, std::size_t index) {
   MeshSpec m;
   m.key = "mesh[" + std::to_string(index + 1) + "]";
   std::vector<std::string> allowed = {"generator",    "path",  "centre",   "radius",   "semi_axes",
-                                      "subdivisions", "model", "friction", "node_mass"};
+                                      "subdivisions", "model", "friction", "node_mass", "velocity"};
   allowed.insert(allowed.end(), kModuli.begin(), kModuli.end());
   Table t(p, tbl, m.key, allowed);
   t.refuse_unknown();
@@ -475,6 +475,8 @@ void read_mesh(Parser& p, const toml::table& tbl, std::size_t index) {
   // Viscous coupling; the library judges the values (friction > 0 or inf, mass >= 0).
   if (t.has("friction")) m.friction = t.real("friction", "a number > 0 (leave it out for no slip)");
   if (t.has("node_mass")) m.node_mass = t.real("node_mass", "a number >= 0");
+  // The nodes' initial velocity (lbib_mesh_set_velocities): only nodes with mass have one.
+  m.velocity = t.real3("velocity");
   // In file order, so that the library's refusals come in the order written.
   std::sort(m.moduli.begin(), m.moduli.end(), [&](const auto& a, const auto& b) {
     const Loc la = sc.locs[m.key + "." + a.first], lb = sc.locs[m.key + "." + b.first];

@@ -39,6 +39,7 @@ struct MeshSpec {
   std::vector<std::pair<std::string, double>> moduli;  // in file order, e.g. {"ks", 5e-3}
   // Viscous coupling (LBIB_MESH_FRICTION, LBIB_MESH_NODE_MASS): unset = no slip, massless.
   std::optional<double> friction, node_mass;
+  std::optional<std::array<double, 3>> velocity;  // of every node at the start (massive nodes only)
 };
 
 struct Scene {

@@ -167,6 +167,10 @@ BAD = [
      '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
      'node_mass = -1  # <-\n',
      "mesh[1].node_mass", "NODE_MASS must be finite and >= 0"),
+    ("initial velocity of massless nodes, refused by the library",
+     '[domain]\nsize = [16, 16, 16]\n[[mesh]]\ngenerator = "sphere"\ncentre = [8, 8, 8]\nradius = 3\n'
+     'friction = 1.0\nvelocity = [0.001, 0, 0]  # <-\n',
+     "mesh[1].velocity", "no mass"),
     ("TRT magic parameter with BGK",
      '[domain]\nsize = [8, 8, 8]\n[fluid]\ncollision = "bgk"\ntrt_magic = 0.25  # <-\n',
      "fluid.trt_magic", 'used by collision = "trt" only'),
@@ -374,7 +378,8 @@ def test_info():
           and "162 vertices, 320 triangles, model tether, k_tether 0.05" in r.stdout,
           f"info checkpoint: {r.stdout} {r.stderr}")
     # Viscous coupling of a scene reaches the library and its checkpoints.
-    visc = write("viscous.toml", SMALL.replace("k_tether = 0.05", "k_tether = 0.05\nfriction = 2.5\nnode_mass = 0.125"))
+    visc = write("viscous.toml", SMALL.replace("k_tether = 0.05", "k_tether = 0.05\nfriction = 2.5\nnode_mass = 0.125\n"
+                                               "velocity = [0.001, 0.0, 0.0]"))
     r = lbib("run", visc, "--steps", "6", "--checkpoint-every", "6", "-q", "--out", os.path.join(ARGS.work, "visc"))
     check(r.returncode == 0, f"run with friction: {r.stderr}")
     r = lbib("info", os.path.join(ARGS.work, "visc", "small_000006.lbchk"))
