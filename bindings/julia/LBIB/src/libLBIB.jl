@@ -968,7 +968,8 @@ end
 `int32_t lbib_write_vtk(const lbib_sim *sim, const char *path_prefix)`
 
 Writes the current state as VTK XML files that ParaView and VTK read:
-<path_prefix>.vti (ImageData: density, velocity, force, solid) and, for each
+<path_prefix>.vti (ImageData: density, velocity, force, and solid where there are
+solid cells) and, for each
 mesh, <path_prefix>_mesh<id>.vtp (PolyData: positions, triangles, node velocity
 and force, per-triangle area ratio A/A0 and largest principal stretch). Float32
 or Float64 and zlib compression per LBIB_OPT_VTK_FLOAT64 / _COMPRESS; the step

@@ -145,6 +145,14 @@ end
             @test get_mesh(sim, id, :friction) == Inf && get_mesh(sim, id, :node_mass) == 0.0
             @test generation(sim) == g && step_count(sim) == 3
         end
+        Sim(6, 6, 6) do sim  # the getters of the body force and of the faces
+            set_option!(sim, :body_force, [1e-6, 0.0, -2e-6])
+            @test get_option(sim, :body_force) == [1e-6, 0.0, -2e-6]
+            set_boundary!(sim, :zmax, :moving_wall, [0.01, 0.0, 0.0])
+            @test boundary(sim, :zmax) == (LBIB_BC_MOVING_WALL, [0.01, 0.0, 0.0])
+            @test boundary(sim, :zmin)[1] == LBIB_BC_WALL
+            expect_error(() -> set_boundary!(sim, :ymin, :wall, [0.01, 0.0, 0.0]), LBIB_EINVAL, "MOVING_WALL")
+        end
         Sim(8, 8, 8) do sim  # a launched heavy node: v(1) = m v0/(m + Γ), the fluid at rest
             id = add_mesh!(sim, reshape([3.3, 4.6, 2.8], 3, 1))
             set_mesh!(sim, id, :friction, 0.5)
