@@ -3,8 +3,7 @@
 // else crosses the C ABI.
 #pragma once
 
-#include <cstdio>
-#include <cstdlib>
+#include <charconv>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -24,22 +23,20 @@ class Error : public std::runtime_error {
   int32_t status_;
 };
 
+// The shortest decimal form that reads back as the same double (0.3, not
+// 0.29999999999999999), whatever the host's locale: for messages and files alike.
+inline std::string format_real(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 namespace detail {
 inline void append(std::ostringstream&) {}
-// A real as the shortest of 15–17 significant digits that reads back as the same
-// double (0.3, not 0.29999999999999999).
-inline void put_real(std::ostringstream& os, double v) {
-  char buf[40];
-  for (int p = 15; p <= 17; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, v);
-    if (p == 17 || std::strtod(buf, nullptr) == v) break;
-  }
-  os << buf;
-}
 template <class T, class... Rest>
 void append(std::ostringstream& os, T&& v, Rest&&... rest) {
   if constexpr (std::is_floating_point_v<std::decay_t<T>>)
-    put_real(os, double(v));
+    os << format_real(double(v));
   else
     os << std::forward<T>(v);
   append(os, std::forward<Rest>(rest)...);

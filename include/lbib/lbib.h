@@ -143,9 +143,11 @@ enum lbib_report {
                                          momentum balance of the last step's spreading (round-off) */
     LBIB_REPORT_MAX_NODE_SPEED = 105, /* largest node speed of the last step (0 before this
                                          simulation's first step, after a load too) */
-    LBIB_REPORT_LAST_GOOD_STEP = 106, /* step a failing step returns to: the last passed full guard
-                                         check, or the last change made from outside (a loaded
-                                         checkpoint included), or the start */
+    LBIB_REPORT_LAST_GOOD_STEP = 106, /* step a failing step returns to (with rollback on): the
+                                         last passed full guard check, or the last call that
+                                         replaced state the guards copy (a field, solids, the
+                                         precision, a mesh added or removed, node positions or
+                                         velocities, friction or mass; a load), or the start */
     /* Wall-clock seconds spent in lbib_sim_step since the simulation was created (or
      * loaded), in total and by part of the step; the parts sum to about the total.
      * Cheap to keep (a clock read per part per step); for profiling a scene. */
@@ -335,7 +337,8 @@ LBIB_API int32_t lbib_sim_get_boundary(const lbib_sim *sim, int32_t face, int32_
 /* Marks solid cells (bounce-back obstacles). mask [in] len = nx*ny*nz bytes,
  * nonzero = solid. Populations of cells that turn fluid are set to equilibrium
  * at rest. Returns LBIB_OK, LBIB_EINVAL (also: a mask that leaves a mesh node
- * without a fluid cell in its stencil), LBIB_ESTATE (after the first step). */
+ * without a fluid cell in its stencil, under the stencil set now; setting
+ * LBIB_OPT_STENCIL checks the same), LBIB_ESTATE (after the first step). */
 LBIB_API int32_t lbib_sim_set_solid(lbib_sim *sim, const uint8_t *mask, int64_t len);
 
 /* Advances the simulation by nsteps ≥ 0 time steps (the order of one step is

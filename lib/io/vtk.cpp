@@ -122,13 +122,6 @@ bool has_control_chars(const std::string& s) {
   return false;
 }
 
-// Shortest decimal form that reads back as the same double.
-std::string format_real(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 // The <AppendedData> section: arrays in the order their <DataArray> elements
 // appear, each encoded (and compressed) when added, so that its offset is known.
 class Appended {

@@ -155,7 +155,15 @@ void Simulation::set_precision(int64_t p) {
 void Simulation::set_stencil(ibm::Stencil s) {
   const int v = static_cast<int>(s);
   if (v < 2 || v > 5) fail(LBIB_EINVAL, "stencil must be PHI2 (2), PHI3 (3), PHI4 (4) or PHI4C (5), got ", v);
+  // Support near solids depends on the stencil's width: checked as walls and solids are.
+  const ibm::Stencil old = stencil_;
   stencil_ = s;
+  try {
+    refuse_meshes_cut_off(domain(), "this stencil");
+  } catch (...) {
+    stencil_ = old;
+    throw;
+  }
   touch();
 }
 
@@ -223,10 +231,15 @@ void Simulation::set_boundary(int face, fluid::BcKind kind, const double* veloci
         fail(LBIB_ESTATE, "changing the boundary kind of face ", face_name(f),
              " changes the lattice and is refused after the first step (step ", step_, ")");
   }
-  ibm::Domain d = domain();
-  for (int a = 0; a < 3; ++a) d.periodic[a] = next[2 * a].kind == fluid::BcKind::Periodic;
-  const std::string change = std::string("a wall on ") + face_name(face);
-  refuse_meshes_cut_off(d, change.c_str());
+  // (Only a change of kind moves a wall plane; a moving wall's new velocity does not.)
+  bool kinds_change = false;
+  for (int f = 0; f < 6; ++f) kinds_change = kinds_change || next[f].kind != faces[f].kind;
+  if (kinds_change) {
+    ibm::Domain d = domain();
+    for (int a = 0; a < 3; ++a) d.periodic[a] = next[2 * a].kind == fluid::BcKind::Periodic;
+    const std::string change = std::string("a wall on ") + face_name(face);
+    refuse_meshes_cut_off(d, change.c_str());
+  }
   with_fluid([&](auto& fl) { fl.set_faces(next); });
   touch();
 }

@@ -296,8 +296,6 @@ class Simulation {
     std::map<int32_t, std::array<std::vector<double>, 5>> meshes;
   };
   void take_snapshot();
-  // The host replaced part of the state: the next step starts a new good state.
-  // (Called first; a refused call then only costs the next step a fresh copy.)
   // A change from outside: the guards' copy of the state no longer stands, and a
   // step that fails returns to the state as changed (its copy is taken first).
   void host_changed_state() {

@@ -184,6 +184,45 @@ TEST(MeshApi, WallsAndSolidsThatCutOffAMeshAreRefused) {
   LBIB_ASSERT_OK(lbib_sim_step(s, 3));
 }
 
+// The same check under a change of stencil: φ4 reaches past a solid block that
+// covers a node's whole φ2 support, φ2 does not. A refused stencil stays as it was;
+// a moving wall's velocity changes without the check (its plane does not move).
+TEST(MeshApi, AStencilThatCutsOffAMeshIsRefused) {
+  Sim s(10, 10, 10);
+  LBIB_ASSERT_OK(lbib_sim_set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI4));
+  const double x[3] = {4.5, 4.5, 4.5};
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add(s, x, 1, nullptr, 0, &id));
+  std::vector<uint8_t> mask(1000, 0);
+  for (int z = 4; z <= 5; ++z)
+    for (int y = 4; y <= 5; ++y)
+      for (int xx = 4; xx <= 5; ++xx) mask[size_t(xx + 10 * (y + 10 * z))] = 1;
+  LBIB_ASSERT_OK(lbib_sim_set_solid(s, mask.data(), 1000));
+  LBIB_EXPECT_REFUSED(lbib_sim_set_int(s, LBIB_OPT_STENCIL, LBIB_STENCIL_PHI2), LBIB_EINVAL, "this stencil");
+  int64_t st = 0;
+  LBIB_ASSERT_OK(lbib_sim_get_int(s, LBIB_OPT_STENCIL, &st));
+  EXPECT_EQ(st, LBIB_STENCIL_PHI4);
+  LBIB_ASSERT_OK(lbib_sim_step(s, 2));
+}
+
+// A moving wall's new velocity does not move its plane: it is taken even when a
+// step has just carried a node past the wall (which the next step then reports),
+// as a host changing the wall every step expects.
+TEST(MeshApi, AWallVelocityChangesWithANodeBeyondIt) {
+  Sim s(8, 8, 8);
+  const double uw[3] = {0.01, 0, 0}, uw2[3] = {0.02, 0, 0};
+  LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, uw));
+  const double x[3] = {4.0, 4.0, 7.4}, f[3] = {0, 0, 0.15};
+  int32_t id = 0;
+  LBIB_ASSERT_OK(lbib_mesh_add(s, x, 1, nullptr, 0, &id));
+  LBIB_ASSERT_OK(lbib_mesh_set_real(s, id, LBIB_MESH_FRICTION, 1.0));  // drift F/Γ = 0.15 a step
+  LBIB_ASSERT_OK(lbib_mesh_set_forces(s, id, f, 3));
+  LBIB_ASSERT_OK(lbib_sim_step(s, 1));
+  EXPECT_GT(copy3(s, id, lbib_mesh_copy_positions)[2], 7.5);  // past the wall plane
+  LBIB_ASSERT_OK(lbib_sim_set_boundary(s, LBIB_FACE_ZMAX, LBIB_BC_MOVING_WALL, uw2));
+  LBIB_EXPECT_REFUSED(lbib_sim_step(s, 1), LBIB_EUNSTABLE, "beyond the wall ZMAX");
+}
+
 // The getters the setters had no counterpart of: body force and faces read back;
 // a wall on one face of a periodic axis walls the other; a velocity for a face that
 // does not move is refused.

@@ -92,6 +92,8 @@ int main(int argc, char** argv) {
         long long n = 0;
         try {
           n = std::stoll(v, &used);
+        } catch (const std::out_of_range&) {
+          return "'" + v + "' is too large";
         } catch (const std::exception&) {
           used = 0;
         }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -35,12 +36,15 @@ double seconds_since(Clock::time_point t0) {
 
 // ---- signals: the handler only records the signal; the loop finishes its step.
 volatile std::sig_atomic_t g_signal = 0;
-struct timespec g_first_signal {};
+// When the first signal came, in ns of CLOCK_MONOTONIC; atomic (lock-free), since the
+// handler may run on any of the process's threads, an OpenMP worker included.
+std::atomic<int64_t> g_first_signal_ns{0};
+static_assert(std::atomic<int64_t>::is_always_lock_free, "an atomic a signal handler may touch");
 
-double since_first_signal() {
+int64_t monotonic_ns() {
   struct timespec now {};
   clock_gettime(CLOCK_MONOTONIC, &now);  // (async-signal-safe)
-  return double(now.tv_sec - g_first_signal.tv_sec) + 1e-9 * double(now.tv_nsec - g_first_signal.tv_nsec);
+  return int64_t(now.tv_sec) * 1000000000 + int64_t(now.tv_nsec);
 }
 
 // A second signal a second or more after the first kills at once, as users expect
@@ -49,11 +53,11 @@ double since_first_signal() {
 // terminal already sent the group, so one request often arrives twice.
 extern "C" void on_signal(int sig) {
   if (!g_signal) {
-    clock_gettime(CLOCK_MONOTONIC, &g_first_signal);
+    g_first_signal_ns.store(monotonic_ns());
     g_signal = sig;
     return;
   }
-  if (since_first_signal() >= 1.0) {
+  if (monotonic_ns() - g_first_signal_ns.load() >= 1000000000) {
     signal(sig, SIG_DFL);
     raise(sig);
   }
@@ -400,18 +404,20 @@ SimPtr load_checkpoint(const Scene& sc, const Built& fresh, const std::string& f
     if (!(x == y || (std::isnan(x) && std::isnan(y))))
       refuse("its " + what + " is " + num(x, 17) + ", the scene's " + num(y, 17));
   };
-  auto sim_real = [](lbib_sim* q, int32_t key, double* v) { lbib_sim_get_real(q, key, v); };
-  auto sim_int = [](lbib_sim* q, int32_t key, double* v) {
-    int64_t i = 0;
-    lbib_sim_get_int(q, key, &i);
-    *v = double(i);
+  auto same_int = [&](lbib_sim* a, lbib_sim* b, auto get, int32_t key, const std::string& what) {
+    int64_t x = 0, y = 0;  // (as integers: a seed of 2^62 + 1 is not 2^62)
+    get(a, key, &x);
+    get(b, key, &y);
+    if (x != y) refuse("its " + what + " is " + std::to_string(x) + ", the scene's " + std::to_string(y));
   };
+  auto sim_real = [](lbib_sim* q, int32_t key, double* v) { lbib_sim_get_real(q, key, v); };
+  auto sim_int = [](lbib_sim* q, int32_t key, int64_t* v) { lbib_sim_get_int(q, key, v); };
   int64_t collision = 0;
   lbib_sim_get_int(raw, LBIB_OPT_COLLISION, &collision);
   if (collision == LBIB_COLLISION_TRT) same_real(raw, sc_sim, sim_real, LBIB_OPT_TRT_MAGIC, "fluid.trt_magic");
   same_real(raw, sc_sim, sim_real, LBIB_OPT_TEMPERATURE, "fluid.temperature");
-  same_real(raw, sc_sim, sim_int, LBIB_OPT_SEED, "fluid.seed");
-  same_real(raw, sc_sim, sim_int, LBIB_OPT_MEMBRANE_INTERVAL, "ibm.membrane_interval");
+  same_int(raw, sc_sim, sim_int, LBIB_OPT_SEED, "fluid.seed");
+  same_int(raw, sc_sim, sim_int, LBIB_OPT_MEMBRANE_INTERVAL, "ibm.membrane_interval");
   double g_c[3] = {0, 0, 0}, g_s[3] = {0, 0, 0};
   lbib_sim_get_vec3(raw, LBIB_OPT_BODY_FORCE, g_c);
   lbib_sim_get_vec3(sc_sim, LBIB_OPT_BODY_FORCE, g_s);
@@ -428,15 +434,6 @@ SimPtr load_checkpoint(const Scene& sc, const Built& fresh, const std::string& f
       refuse(std::string("its face ") + kFace[f] + " is " + kKind[kc] + ", the scene's " + kKind[ks]);
     if (uc[0] != us[0] || uc[1] != us[1] || uc[2] != us[2])
       refuse(std::string("its wall ") + kFace[f] + " moves at " + vec(uc, 17) + ", the scene's at " + vec(us, 17));
-  }
-  {
-    const int64_t cells = n[0] * n[1] * n[2];
-    std::vector<double> a(static_cast<std::size_t>(cells)), b(static_cast<std::size_t>(cells));
-    check_run(lbib_sim_copy_field(raw, LBIB_FIELD_SOLID, a.data(), cells), "the checkpoint's solid cells");
-    check_run(lbib_sim_copy_field(sc_sim, LBIB_FIELD_SOLID, b.data(), cells), "the scene's solid cells");
-    int64_t differ = 0;
-    for (int64_t c = 0; c < cells; ++c) differ += a[std::size_t(c)] != b[std::size_t(c)];
-    if (differ) refuse("its solid cells differ from the scene's in " + std::to_string(differ) + " cells");
   }
   int64_t count = 0;
   check_run(lbib_mesh_count(raw, &count), "lbib_mesh_count");
@@ -456,12 +453,8 @@ SimPtr load_checkpoint(const Scene& sc, const Built& fresh, const std::string& f
     const std::string& key = fresh.meshes[i].key;
     const int32_t id = ids[i];
     auto mesh_real = [id](lbib_sim* q, int32_t k, double* v) { lbib_mesh_get_real(q, id, k, v); };
-    auto mesh_int = [id](lbib_sim* q, int32_t k, double* v) {
-      int64_t x = 0;
-      lbib_mesh_get_int(q, id, k, &x);
-      *v = double(x);
-    };
-    same_real(raw, sc_sim, mesh_int, LBIB_MESH_MODEL, key + ".model (as lbib_model)");
+    auto mesh_int = [id](lbib_sim* q, int32_t k, int64_t* v) { lbib_mesh_get_int(q, id, k, v); };
+    same_int(raw, sc_sim, mesh_int, LBIB_MESH_MODEL, key + ".model (as lbib_model)");
     const std::pair<int32_t, const char*> keys[] = {
         {LBIB_MESH_KS, "ks"}, {LBIB_MESH_KALPHA, "kalpha"},   {LBIB_MESH_KB, "kb"},
         {LBIB_MESH_KV, "kv"}, {LBIB_MESH_KA, "ka"},           {LBIB_MESH_K_TETHER, "k_tether"},
@@ -532,19 +525,25 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   }
   Output out(opt.out_dir, sc.name, width);
   if (start > 0 && vtk_every > 0) out.adopt_existing(start);
-  if (start == 0 && !opt.quiet) {
+  if (start == 0 && vtk_every > 0 && !opt.quiet) {
     // Files of an earlier run of this name stay (nothing a user wrote is deleted),
-    // but this run's series will not list them: say so.
+    // but this run's series will not list those it does not rewrite: say so.
+    std::set<std::string> own;
+    for (const auto& [st, files] : out.series_in_folder())
+      if (st <= steps && (st % vtk_every == 0 || st == steps))
+        for (const auto& f : vtk_files(sim, out.prefix(st))) own.insert(f);
     std::size_t n = 0;
     std::string first;
-    for (const auto& [st, files] : out.series_in_folder()) {
-      n += files.size();
-      if (first.empty()) first = files.front();
-    }
+    for (const auto& [st, files] : out.series_in_folder())
+      for (const auto& f : files)
+        if (!own.count(f)) {
+          ++n;
+          if (first.empty()) first = f;
+        }
     if (n > 0)
       std::fprintf(stderr,
-                   "lbib: %s: note: %s already holds %zu VTK file%s of a run named \"%s\" (%s, ...); "
-                   "this run rewrites those of its own steps, and its %s.pvd lists only the files it writes\n",
+                   "lbib: %s: note: %s already holds %zu VTK file%s of a run named \"%s\" that this run "
+                   "does not rewrite (%s, ...); they stay, and its %s.pvd lists only the files it writes\n",
                    sc.name.c_str(), opt.out_dir.c_str(), n, n == 1 ? "" : "s", sc.name.c_str(), first.c_str(),
                    sc.name.c_str());
   }

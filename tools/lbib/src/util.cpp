@@ -3,10 +3,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -24,11 +24,11 @@ void check_run(int32_t status, const std::string& what) {
 
 std::string num(double v, int digits) {
   char buf[64];
-  // 17 digits: the shortest that reads back as v (0.3, not 0.29999999999999999).
-  for (int p = digits >= 17 ? 15 : digits; p <= digits; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, v);
-    if (std::strtod(buf, nullptr) == v) break;
+  if (digits >= 17) {  // the shortest that reads back as v (0.3, not 0.29999999999999999)
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    return std::string(buf, r.ptr);
   }
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
   return buf;
 }
 

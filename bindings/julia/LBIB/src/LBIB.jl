@@ -239,14 +239,6 @@ end
 `face` `:xmin`…`:zmax` (or `LBIB_FACE_*`), `kind` `:periodic`, `:wall`, `:moving_wall`
 (or `LBIB_BC_*`); a moving wall takes its 3 velocity components.
 """
-"`(kind, velocity)` of a face: an `LBIB_BC_*` value and the wall velocity (zeros unless moving)."
-function boundary(s::Sim, face)
-    kind = Ref{Int32}(0)
-    v = zeros(Float64, 3)
-    check(lbib_sim_get_boundary(s, _key("LBIB_FACE_", face), kind, v))
-    return kind[], v
-end
-
 function set_boundary!(s::Sim, face, kind, velocity=nothing)
     f = _key("LBIB_FACE_", face)
     b = _key("LBIB_BC_", kind)
@@ -256,6 +248,14 @@ function set_boundary!(s::Sim, face, kind, velocity=nothing)
         check(lbib_sim_set_boundary(s, f, b, _vec3(velocity, "velocity")))
     end
     return s
+end
+
+"`(kind, velocity)` of a face: an `LBIB_BC_*` value and the wall velocity (zeros unless moving)."
+function boundary(s::Sim, face)
+    kind = Ref{Int32}(0)
+    v = zeros(Float64, 3)
+    check(lbib_sim_get_boundary(s, _key("LBIB_FACE_", face), kind, v))
+    return kind[], v
 end
 
 "Solid cells from a mask `mask[x, y, z]` (nonzero or true = solid)."

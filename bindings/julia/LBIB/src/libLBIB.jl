@@ -459,7 +459,8 @@ end
 Marks solid cells (bounce-back obstacles). mask [in] len = nx*ny*nz bytes,
 nonzero = solid. Populations of cells that turn fluid are set to equilibrium
 at rest. Returns LBIB_OK, LBIB_EINVAL (also: a mask that leaves a mesh node
-without a fluid cell in its stencil), LBIB_ESTATE (after the first step).
+without a fluid cell in its stencil, under the stencil set now; setting
+LBIB_OPT_STENCIL checks the same), LBIB_ESTATE (after the first step).
 """
 function lbib_sim_set_solid(sim, mask, len)
     p = @inbounds _FPTRS[16]
