@@ -170,8 +170,28 @@ class Output {
   // The VTK files of earlier steps already in the folder (a restarted run keeps
   // them in its series).
   void adopt_existing(int64_t up_to_step) {
-    for (auto& [step, files] : series_in_folder())
-      if (step <= up_to_step) add_entries(step, files);
+    const std::size_t head = name_.size() + 1;
+    auto width = [head](const std::string& f) {
+      std::size_t j = head;
+      while (j < f.size() && std::isdigit(static_cast<unsigned char>(f[j]))) ++j;
+      return j - head;
+    };
+    for (auto& [step, files] : series_in_folder()) {
+      if (step > up_to_step) continue;
+      // One width per step (runs of different lengths may both have left a step's
+      // files): this run's width if there, else the widest.
+      bool own = false;
+      std::size_t widest = 0;
+      for (const auto& f : files) {
+        own = own || width(f) == std::size_t(width_);
+        widest = std::max(widest, width(f));
+      }
+      const std::size_t w = own ? std::size_t(width_) : widest;
+      std::vector<std::string> keep;
+      for (const auto& f : files)
+        if (width(f) == w) keep.push_back(f);
+      add_entries(step, keep);
+    }
   }
 
   // lbib_write_vtk at this step, then the .pvd rewritten (temp + rename). The

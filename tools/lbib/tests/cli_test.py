@@ -428,6 +428,8 @@ def test_restart():
     os.makedirs(b)
     shutil.copy(os.path.join(a, "small_000030.lbchk"), b)
     shutil.copy(os.path.join(a, "small_000030.vti"), b)
+    # (a longer run's 7-digit name of the same step: one width per step is adopted)
+    shutil.copy(os.path.join(a, "small_000030.vti"), os.path.join(b, "small_0000030.vti"))
     r = lbib("run", scene, "--checkpoint-every", "30", "--vtk-every", "30", "-q", "--out", b,
              "--restart", os.path.join(b, "small_000030.lbchk"))
     check(r.returncode == 0 and "30 steps (30 -> 60)" in r.stdout, f"restarted run: {r.stdout} {r.stderr}")
