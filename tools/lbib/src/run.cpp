@@ -1,5 +1,6 @@
 #include "run.hpp"
 
+#include <fcntl.h>
 #include <sys/ioctl.h>
 #include <time.h>
 #include <unistd.h>
@@ -536,12 +537,18 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   int width = 6;
   for (int64_t s = steps; s >= 1000000; s /= 10) ++width;
   // A folder the run cannot write to is found now, not after the steps.
-  {
-    const std::string probe = (fs::path(opt.out_dir) / (".lbib-probe-" + std::to_string(getpid()))).string();
-    std::FILE* f = std::fopen(probe.c_str(), "wb");
-    if (!f) throw RunError(opt.out_dir + ": cannot write into the output folder: " + std::strerror(errno));
-    std::fclose(f);
-    std::remove(probe.c_str());
+  // (O_EXCL: a file of that name, however unlikely, is never truncated.)
+  for (int k = 0;; ++k) {
+    const std::string probe =
+        (fs::path(opt.out_dir) / (".lbib-probe-" + std::to_string(getpid()) + "-" + std::to_string(k))).string();
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+    if (fd >= 0) {
+      ::close(fd);
+      std::remove(probe.c_str());
+      break;
+    }
+    if (errno != EEXIST || k == 99)
+      throw RunError(opt.out_dir + ": cannot write into the output folder: " + std::strerror(errno));
   }
   Output out(opt.out_dir, sc.name, width);
   if (start > 0 && vtk_every > 0) out.adopt_existing(start);
