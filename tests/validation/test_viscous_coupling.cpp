@@ -250,6 +250,36 @@ TEST(ViscousCoupling, TooHeavyNodesAreReportedUnstable) {
   EXPECT_EQ(step, 0);  // back to the last good check (the start)
 }
 
+// A massive surface: its nodes share the fluid of overlapping stencils, so what the
+// lagged reaction limits is the mass per area of the surface, not per node. Measured
+// (docs/design.md) for a sphere of radius 4 pushed by a uniform load, φ2, Γ = +inf:
+// the largest stable mass per node is 0.88–1.00 with 162 nodes and 0.25–0.27 with
+// 642, both ~0.8 ρ Δx per unit area. Asserted with a factor 2 on either side: a
+// quarter of that per area (0.2) is stable and four times it (3.2) is reported,
+// at both resolutions.
+TEST(ViscousCoupling, TheSurfaceMassLimitIsPerArea) {
+  auto run = [](int32_t k, double per_area) {
+    Sim s(16, 16, 16);
+    EXPECT_EQ(lbib_sim_set_int(s, LBIB_OPT_NUM_THREADS, 1), LBIB_OK);
+    const double c[3] = {8.3, 7.9, 8.1};
+    int32_t id = 0;
+    EXPECT_EQ(lbib_mesh_add_sphere(s, c, 4.0, k, &id), LBIB_OK);
+    int64_t nv = 0;
+    lbib_mesh_get_size(s, id, &nv, nullptr);
+    double area = 0;
+    EXPECT_EQ(lbib_mesh_get_real(s, id, LBIB_MESH_AREA, &area), LBIB_OK);
+    std::vector<double> f(size_t(3 * nv), 0.0);
+    for (int64_t i = 0; i < nv; ++i) f[size_t(3 * i)] = 1e-5;
+    EXPECT_EQ(lbib_mesh_set_forces(s, id, f.data(), 3 * nv), LBIB_OK);
+    EXPECT_EQ(lbib_mesh_set_real(s, id, LBIB_MESH_NODE_MASS, per_area * area / double(nv)), LBIB_OK);
+    return lbib_sim_step(s, 400);
+  };
+  for (int32_t k : {2, 3}) {
+    EXPECT_EQ(run(k, 0.2), LBIB_OK) << "k = " << k;
+    EXPECT_EQ(run(k, 3.2), LBIB_EUNSTABLE) << "k = " << k;
+  }
+}
+
 // A rollback returns the nodes' velocities and the reaction they owe the fluid to
 // the good state: the run that tripped, rolled back and went on ends bit-identical
 // to one that never tripped.
