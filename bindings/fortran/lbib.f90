@@ -609,10 +609,12 @@ module lbib
   end type lbib_simulation
 
   !> Message of the last refusal made by this module itself (not by the library),
-  !> e.g. a rank-4 view of the scalar density. Cleared at the start of every layer-2
-  !> call; lbib_last_error() returns it while set. Per thread under OpenMP.
-  character(len=:), allocatable :: binding_error
-  !$omp threadprivate(binding_error)
+  !> e.g. a rank-4 view of the scalar density, and the library's message at that
+  !> moment. Cleared at the start of every layer-2 call; lbib_last_error() returns it
+  !> while set and the library's message has not changed since (a later failed call
+  !> through the C interfaces has its own). Per thread under OpenMP.
+  character(len=:), allocatable :: binding_error, binding_error_lib
+  !$omp threadprivate(binding_error, binding_error_lib)
 
 contains
 
@@ -658,13 +660,13 @@ contains
   end function lbib_status_string
 
   !> The message of the last failed call on this thread: the library's, or the
-  !> module's own if the last layer-2 call refused before reaching the library.
+  !> module's own if the last layer-2 call refused before reaching the library and no
+  !> call has failed in the library since.
   function lbib_last_error() result(s)
     character(len=:), allocatable :: s
+    s = lbib_f_string(c_lbib_last_error())
     if (allocated(binding_error)) then
-      s = binding_error
-    else
-      s = lbib_f_string(c_lbib_last_error())
+      if (s == binding_error_lib) s = binding_error
     end if
   end function lbib_last_error
 
@@ -705,7 +707,17 @@ contains
   subroutine set_binding_error(msg)
     character(len=*), intent(in) :: msg
     binding_error = msg
+    binding_error_lib = lbib_f_string(c_lbib_last_error())
   end subroutine set_binding_error
+
+  !> The simulation's size from the library (not the cached nx, ny, nz, which a
+  !> handle set through the C interfaces, e.g. by lbib_checkpoint_load, lacks).
+  subroutine live_size(self, n)
+    class(lbib_simulation), intent(in) :: self
+    integer(c_int64_t), intent(out) :: n(3)
+    n = 0
+    if (lbib_sim_get_size(self%handle, n(1), n(2), n(3)) /= LBIB_OK) n = 0
+  end subroutine live_size
 
   ! ---- type(lbib_simulation) ------------------------------------------------------
 
@@ -810,7 +822,20 @@ contains
     integer(c_int32_t), intent(in) :: field
     real(c_double), contiguous, intent(out) :: u(:,:,:,:)
     integer(c_int32_t) :: r
+    integer(c_int64_t) :: n(3)
+    character(len=160) :: msg
     if (allocated(binding_error)) deallocate(binding_error)
+    call live_size(self, n)
+    ! (the right number of values in another shape, w(nx,ny,nz,3) say, would be
+    ! filled silently in the wrong layout)
+    if (c_associated(self%handle) .and. n(1) > 0 .and. &
+        any(shape(u, kind=c_int64_t) /= [3_c_int64_t, n(1), n(2), n(3)])) then
+      write (msg, '(a,3(i0,a),4(i0,a))') "lbib_simulation%copy_field: u must have shape (3, ", n(1), ", ", &
+          n(2), ", ", n(3), "), got (", size(u, 1), ", ", size(u, 2), ", ", size(u, 3), ", ", size(u, 4), ")"
+      call set_binding_error(trim(msg))
+      r = LBIB_EINVAL
+      return
+    end if
     r = lbib_sim_copy_field(self%handle, field, u, size(u, kind=c_int64_t))
   end function lbib_simulation_copy_vector
 
@@ -820,7 +845,17 @@ contains
     integer(c_int32_t), intent(in) :: field
     real(c_double), contiguous, intent(out) :: rho(:,:,:)
     integer(c_int32_t) :: r
+    integer(c_int64_t) :: n(3)
+    character(len=160) :: msg
     if (allocated(binding_error)) deallocate(binding_error)
+    call live_size(self, n)
+    if (c_associated(self%handle) .and. n(1) > 0 .and. any(shape(rho, kind=c_int64_t) /= n)) then
+      write (msg, '(a,3(i0,a),3(i0,a))') "lbib_simulation%copy_field: rho must have shape (", n(1), ", ", &
+          n(2), ", ", n(3), "), got (", size(rho, 1), ", ", size(rho, 2), ", ", size(rho, 3), ")"
+      call set_binding_error(trim(msg))
+      r = LBIB_EINVAL
+      return
+    end if
     r = lbib_sim_copy_field(self%handle, field, rho, size(rho, kind=c_int64_t))
   end function lbib_simulation_copy_scalar
 
@@ -834,18 +869,19 @@ contains
     integer(c_int64_t), intent(out), optional :: generation
     integer(c_int32_t) :: r
     type(c_ptr) :: p
-    integer(c_int64_t) :: n, g
+    integer(c_int64_t) :: n, g, sz(3)
     if (allocated(binding_error)) deallocate(binding_error)
     nullify(u)
     r = lbib_sim_view_field(self%handle, field, p, n, g)
     if (r /= LBIB_OK) return
-    if (n /= 3 * self%nx * self%ny * self%nz) then
+    call live_size(self, sz)
+    if (n /= 3 * product(sz)) then
       call set_binding_error("lbib_simulation%view_field: field has one value per cell; " // &
                              "view it with a rank-3 pointer rho(:,:,:)")
       r = LBIB_EINVAL
       return
     end if
-    call c_f_pointer(p, u, [3_c_int64_t, self%nx, self%ny, self%nz])
+    call c_f_pointer(p, u, [3_c_int64_t, sz(1), sz(2), sz(3)])
     if (present(generation)) generation = g
   end function lbib_simulation_view_vector
 
@@ -857,18 +893,19 @@ contains
     integer(c_int64_t), intent(out), optional :: generation
     integer(c_int32_t) :: r
     type(c_ptr) :: p
-    integer(c_int64_t) :: n, g
+    integer(c_int64_t) :: n, g, sz(3)
     if (allocated(binding_error)) deallocate(binding_error)
     nullify(rho)
     r = lbib_sim_view_field(self%handle, field, p, n, g)
     if (r /= LBIB_OK) return
-    if (n /= self%nx * self%ny * self%nz) then
+    call live_size(self, sz)
+    if (n /= product(sz)) then
       call set_binding_error("lbib_simulation%view_field: field has three values per cell; " // &
                              "view it with a rank-4 pointer u(:,:,:,:)")
       r = LBIB_EINVAL
       return
     end if
-    call c_f_pointer(p, rho, [self%nx, self%ny, self%nz])
+    call c_f_pointer(p, rho, [sz(1), sz(2), sz(3)])
     if (present(generation)) generation = g
   end function lbib_simulation_view_scalar
 

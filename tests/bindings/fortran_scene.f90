@@ -225,8 +225,9 @@ contains
   ! --------------------------------------------------------------------------------
   subroutine checkpoint_and_vtk()
     integer, parameter :: n = 8
-    type(lbib_simulation) :: a, b
+    type(lbib_simulation) :: a, b, c
     real(c_double) :: ua(3, n, n, n), ub(3, n, n, n), xa(3, 2), xb(3, 2)
+    real(c_double), pointer :: uc(:,:,:,:)
     real(c_double), target :: pts(3, 2)
     integer(c_int32_t) :: id, st
     integer(c_int64_t) :: step
@@ -268,6 +269,14 @@ contains
     call refused(lbib_checkpoint_load(raw, "fortran_bad.ckpt"), LBIB_EFORMAT, "lbib_checkpoint_load", "")
     call check(.not. c_associated(raw), "raw lbib_checkpoint_load sets out to NULL on failure")
     call refused(a%save("no/such/dir/x.ckpt"), LBIB_EIO, "lbib_checkpoint_save", "")
+    ! A handle set through the C interface: the type's methods take the size from the
+    ! library, not from the fields that only create/load fill.
+    call c%destroy()
+    call check(lbib_checkpoint_load(c%handle, "fortran_scene.ckpt") == LBIB_OK, "raw load into c%handle")
+    call check(c%view_field(LBIB_FIELD_VELOCITY, uc) == LBIB_OK, "view of a raw-loaded simulation")
+    call check(all(shape(uc) == [3, n, n, n]), "its shape")
+    call check(c%copy_field(LBIB_FIELD_VELOCITY, ub) == LBIB_OK, "copy from a raw-loaded simulation")
+    call c%destroy()
     call a%destroy()
     call b%destroy()
   end subroutine checkpoint_and_vtk
@@ -277,6 +286,7 @@ contains
     type(lbib_simulation) :: sim, none
     real(c_double) :: pts(3, 2), bad(3, 2), val
     real(c_double), pointer :: u(:,:,:,:), rho(:,:,:)
+    real(c_double), allocatable :: wrong(:,:,:,:), flat(:,:,:)
     integer(c_int32_t) :: id, id2, st
     integer(c_int64_t) :: step0, gen0, step1, gen1
     real(c_double) :: nan
@@ -330,6 +340,16 @@ contains
     call check(sim%view_field(LBIB_FIELD_VELOCITY, rho) == LBIB_EINVAL, "rank-3 view of a vector field")
     call check(sim%view_field(42_c_int32_t, rho) == LBIB_EINVAL, "view of an unknown field")
     call check(index(lbib_last_error(), "lbib_sim_view_field") > 0, "unknown field: the library's message")
+    ! A module refusal, then a failed call through the C interfaces: the later message.
+    call check(sim%view_field(LBIB_FIELD_DENSITY, u) == LBIB_EINVAL, "rank-4 view of a scalar field, again")
+    call refused(lbib_sim_set_real(sim%handle, LBIB_OPT_TAU, 0.2d0), LBIB_EINVAL, "lbib_sim_set_real", "tau")
+    ! copy_field checks the array's shape, not only its size (w(nx,ny,nz,3) has 3*n too).
+    allocate(wrong(8, 8, 8, 3), flat(8, 8, 4))
+    call check(sim%copy_field(LBIB_FIELD_VELOCITY, wrong) == LBIB_EINVAL, "copy into u(nx,ny,nz,3)")
+    call check(index(lbib_last_error(), "u must have shape (3, 8, 8, 8), got (8, 8, 8, 3)") > 0, &
+               "the module names the shape: " // lbib_last_error())
+    call check(sim%copy_field(LBIB_FIELD_DENSITY, flat) == LBIB_EINVAL, "copy into rho of the wrong shape")
+    deallocate(wrong, flat)
 
     st = lbib_sim_get_step(sim%handle, step1)
     call check(st == LBIB_OK .and. step1 == step0, "refusals took no step")

@@ -1,4 +1,4 @@
-# Benchmarks: programs that print what they measured and against what. None is a test.
+# Benchmarks: programs that print what they measured and against what. None is a timed test.
 add_executable(lbib_bench_fluid bench_fluid.cpp)
 target_link_libraries(lbib_bench_fluid PRIVATE lbib lbib_warnings lbib_options)
 if(LBIB_OPENMP)
@@ -20,3 +20,13 @@ endif()
 add_executable(lbib_bench_ab bench_ab.cpp)
 target_link_libraries(lbib_bench_ab PRIVATE lbib_warnings lbib_options ${CMAKE_DL_LIBS})
 target_include_directories(lbib_bench_ab PRIVATE ${PROJECT_SOURCE_DIR}/include)
+# Not timed tests: each benchmark refuses what is not a number it takes (--help
+# included) with its usage and status 2, instead of running a default case.
+if(LBIB_BUILD_TESTS)
+  foreach(bench lbib_bench_fluid lbib_bench_membrane lbib_bench_suspension)
+    add_test(NAME ${bench}_usage
+             COMMAND sh -c "\"$0\" --help 2>&1 | grep -q usage: && { \"$0\" --help >/dev/null 2>&1; test $? -eq 2; }"
+                     $<TARGET_FILE:${bench}>)
+    set_tests_properties(${bench}_usage PROPERTIES LABELS unit)
+  endforeach()
+endif()

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <utility>
 #include <vector>
 
 #include "lbib/lbib.h"
@@ -22,6 +23,22 @@ inline void check(int32_t st, const char* what) {
   if (st != LBIB_OK) {
     std::printf("%s failed: %s\n", what, lbib_last_error());
     std::exit(1);
+  }
+}
+
+// The positional arguments of a benchmark, each a number in its [lo, hi]; anything
+// else (--help, a word, 0 sizes, too many arguments) prints the usage on stderr and
+// exits with status 2, instead of running the default case on a misread 0.
+inline void numeric_args(int argc, char** argv, const char* usage, const std::vector<std::pair<double, double>>& range) {
+  bool ok = argc - 1 <= int(range.size());
+  for (int i = 1; ok && i < argc; ++i) {
+    char* end = nullptr;
+    const double v = std::strtod(argv[i], &end);
+    ok = end != argv[i] && *end == '\0' && v >= range[size_t(i - 1)].first && v <= range[size_t(i - 1)].second;
+  }
+  if (!ok) {
+    std::fprintf(stderr, "usage: %s\n", usage);
+    std::exit(2);
   }
 }
 

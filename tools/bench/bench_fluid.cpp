@@ -109,6 +109,8 @@ void print(const Row& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  lbib::bench::numeric_args(argc, argv, "lbib_bench_fluid [N=128, 8..1024] [rounds=10, 1..1000]",
+                            {{8, 1024}, {1, 1000}});
   const int64_t N = argc > 1 ? std::atoll(argv[1]) : 128;
   const int rounds = argc > 2 ? std::atoi(argv[2]) : 10;
   const int maxt = std::min(2, omp_get_max_threads());

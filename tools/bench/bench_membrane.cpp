@@ -89,6 +89,7 @@ double part1(int subdivisions, int calls) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  lbib::bench::numeric_args(argc, argv, "lbib_bench_membrane [calls=32, 1..1e6]", {{1, 1e6}});
   const int calls = argc > 1 ? std::atoi(argv[1]) : 32;
   std::printf("lbib %s membrane force benchmark, one thread\n", lbib_version_string());
   std::printf("Moduli of the full model: Skalak kS = %.0e, kalpha = %.0e, kB = %.0e, kV = %.0e, kA = %.0e\n", kFull.ks,

@@ -218,6 +218,10 @@ const char* stencil_name(int s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  lbib::bench::numeric_args(argc, argv,
+                            "lbib_bench_suspension [threads=0 (OpenMP's), 0..1024] [N=64, 16..1024] "
+                            "[R=8, 2..64] [steps=20, 1..1e6] [reps=5, 1..1000]",
+                            {{0, 1024}, {16, 1024}, {2, 64}, {1, 1e6}, {1, 1000}});
   Config base;
   base.threads = argc > 1 ? std::atoi(argv[1]) : 0;
   base.N = argc > 2 ? std::atoll(argv[2]) : 64;

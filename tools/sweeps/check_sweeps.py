@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Asserts that the CSVs of an lbib_sweep run are well formed and physically sane.
 
-    /usr/bin/python3 tools/sweeps/check_sweeps.py CSVDIR
+    /usr/bin/python3 tools/sweeps/check_sweeps.py CSVDIR [--only name,name]
 
 Run by the `sweeps` ctest on `lbib_sweep --reduced` output, so the sweep tool,
 its CSV schema and the physics it measures cannot rot unnoticed. Every tolerance
@@ -286,13 +286,21 @@ CHECKS = {
 
 
 def main(argv):
-    if len(argv) != 2:
+    # CSVDIR [--only name,name]: with --only, the sweeps lbib_sweep ran with the same
+    # option (the others' CSVs are not expected).
+    if len(argv) not in (2, 4) or (len(argv) == 4 and argv[2] != "--only"):
         raise SystemExit(__doc__)
     csvdir = argv[1]
+    only = set(argv[3].split(",")) if len(argv) == 4 else set(CHECKS)
+    unknown = only - set(CHECKS)
+    if unknown:
+        raise SystemExit("check_sweeps: unknown sweep(s) %s; known: %s" % (sorted(unknown), sorted(CHECKS)))
     global CSVDIR
     CSVDIR = csvdir
     counts = {}
     for name, fn in CHECKS.items():
+        if name not in only:
+            continue
         rows = load(csvdir, name)
         counts[name] = len(rows)
         if rows:

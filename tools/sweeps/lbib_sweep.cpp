@@ -869,8 +869,11 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) return usage(argv[0]);
       out = argv[++i];
     } else if (a == "--threads" && i + 1 < argc) {
-      threads = std::atoi(argv[++i]);
-      if (threads < 0) return usage(argv[0]);
+      // (a count >= 1 in full: "abc" or 0 would silently mean OpenMP's default of all cores)
+      char* end = nullptr;
+      const long t = std::strtol(argv[++i], &end, 10);
+      if (end == argv[i] || *end != '\0' || t < 1 || t > 4096) return usage(argv[0]);
+      threads = int(t);
     } else if (a == "--only" && i + 1 < argc) {
       std::stringstream ss(argv[++i]);
       std::string item;
