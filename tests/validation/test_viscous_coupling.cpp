@@ -313,8 +313,9 @@ TEST(ViscousCoupling, RollbackRestoresTheReaction) {
 // moving together at U = m v0/(ρ0 N³ + m): the shear and sound modes of the 8³ box
 // decay as exp(−ν k² t), below e^−30 after 400 steps at ν = 1/6, except the
 // lattice's period-2 mode. The point impulse excites that one too: u_a alternating
-// in sign along a at k_a = π, which flips sign every step and which BGK/TRT at τ = 1
-// hardly damp (here ~20 % of U, losing ~1e-4 of itself a step). So the end state is
+// in sign along a at k_a = π, which flips sign every step; no viscosity damps it (its
+// amplitude Σ (−1)^x_a j_a is negated exactly by a step, docs/validation.md), only the
+// node's drag (here ~20 % of U, the cells losing ~1e-4 of it a step). So the end state is
 // read as the mean of two consecutive steps, which cancels it to within its change
 // over one step; the test also checks that the departure does flip.
 TEST(ViscousCoupling, LaunchedParticleSharesItsMomentumWithTheFluid) {
