@@ -814,21 +814,27 @@ void Fluid<Real>::macroscopic(const double* F, const double f0[3], double* rho, 
 template <class Real>
 void Fluid<Real>::totals(double& mass, double momentum[3]) const {
   const auto& gr = grid_;
-  mass = 0;
+  // Sums of the stored deviations from the weights (Σ_q w_q = 1 and Σ_q c_q w_q = 0
+  // per cell, added exactly at the end): a fluid at rest has mass = its fluid cells to
+  // the bit, and the round-off is that of the deviations, not of the unit densities.
+  double dev = 0;
+  int64_t cells = 0;
   momentum[0] = momentum[1] = momentum[2] = 0;
   for (int64_t z = 0; z < gr.nz; ++z)
     for (int64_t y = 0; y < gr.ny; ++y)
       for (int64_t x = 0; x < gr.nx; ++x) {
         if (!is_fluid(gr.cell(x, y, z))) continue;
+        ++cells;
         const int64_t g = gr.gcell(x, y, z);
         for (int q = 0; q < Q; ++q) {
-          const double v = double(pop(g, q)) + w[q];
-          mass += v;
+          const double v = double(pop(g, q));
+          dev += v;
           momentum[0] += cx[q] * v;
           momentum[1] += cy[q] * v;
           momentum[2] += cz[q] * v;
         }
       }
+  mass = double(cells) + dev;
 }
 
 template <class Real>

@@ -96,6 +96,26 @@ TEST(Conservation, MassWithWallsAndSolids) {
   }
 }
 
+// The mass report sums the populations' deviations from the weights and adds the
+// unit densities exactly: a fluid at rest weighs its fluid cells to the bit (a sum
+// of 4096 unit densities in double is off by ~4e-9), and a forced one is off by
+// the deviations' round-off only: 19 · 4096 terms of ≤ ~1e-4 give < 1e-13.
+TEST(Conservation, MassReportIsExactAtRest) {
+  Sim s(16, 16, 16);
+  LBIB_ASSERT_OK(lbib_sim_step(s, 5));
+  double mass = 0;
+  LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_MASS, &mass));
+  EXPECT_EQ(mass, 4096.0);
+  const double g[3] = {1e-5, -2e-6, 3e-6};
+  LBIB_ASSERT_OK(lbib_sim_set_vec3(s, LBIB_OPT_BODY_FORCE, g));
+  LBIB_ASSERT_OK(lbib_sim_step(s, 50));
+  LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_MASS, &mass));
+  EXPECT_LT(std::fabs(mass - 4096.0), 1e-13);
+  double drift = 1;
+  LBIB_ASSERT_OK(lbib_sim_get_real(s, LBIB_REPORT_MASS_DRIFT, &drift));
+  EXPECT_LT(std::fabs(drift), 1e-16);
+}
+
 // Threads change nothing: each cell is computed independently.
 TEST(Conservation, ThreadCountGivesBitIdenticalResults) {
   const int64_t n = 32 * 32 * 16;  // large enough for the parallel loop
