@@ -27,6 +27,11 @@ const char* face_name(int face) {
   return face >= 0 && face < 6 ? names[face] : "?";
 }
 
+// Index of the first of n nodes with no fluid cell in its `stencil` support in d, or -1.
+int64_t first_unsupported(const ibm::Domain& d, ibm::Stencil stencil, const double* x, int64_t n) {
+  return ibm::dispatch(stencil, [&](auto tag) { return ibm::first_unsupported<decltype(tag)::value>(d, x, n); });
+}
+
 // Positions are kept as given (periodic images are not wrapped into the box): beyond
 // 1e9 lattice units a double keeps fewer than 7 digits of the offset within a cell.
 constexpr double kFarPosition = 1e9;
@@ -156,14 +161,8 @@ void Simulation::set_stencil(ibm::Stencil s) {
   const int v = static_cast<int>(s);
   if (v < 2 || v > 5) fail(LBIB_EINVAL, "stencil must be PHI2 (2), PHI3 (3), PHI4 (4) or PHI4C (5), got ", v);
   // Support near solids depends on the stencil's width: checked as walls and solids are.
-  const ibm::Stencil old = stencil_;
+  refuse_meshes_cut_off(domain(), s, "this stencil");
   stencil_ = s;
-  try {
-    refuse_meshes_cut_off(domain(), "this stencil");
-  } catch (...) {
-    stencil_ = old;
-    throw;
-  }
   touch();
 }
 
@@ -238,7 +237,7 @@ void Simulation::set_boundary(int face, fluid::BcKind kind, const double* veloci
     ibm::Domain d = domain();
     for (int a = 0; a < 3; ++a) d.periodic[a] = next[2 * a].kind == fluid::BcKind::Periodic;
     const std::string change = std::string("a wall on ") + face_name(face);
-    refuse_meshes_cut_off(d, change.c_str());
+    refuse_meshes_cut_off(d, stencil_, change.c_str());
   }
   with_fluid([&](auto& fl) { fl.set_faces(next); });
   touch();
@@ -253,7 +252,7 @@ void Simulation::set_solid(const uint8_t* mask, int64_t len) {
   for (auto& b : m) any = (b = b ? 1 : 0) || any;
   ibm::Domain next = domain();
   next.solid = any ? m.data() : nullptr;
-  refuse_meshes_cut_off(next, "the solid mask");
+  refuse_meshes_cut_off(next, stencil_, "the solid mask");
   host_changed_state();
   with_fluid([&](auto& fl) { fl.set_solid(m); });
   if (!host_force_.empty())
@@ -315,7 +314,7 @@ void Simulation::refuse_outside(const char* what, int32_t id, const double* x, i
 // A change of the geometry to d (walls or solids) must leave every node of every
 // mesh inside the walls and with fluid in its stencil, as lbib_mesh_add requires:
 // refused otherwise, before anything changes (the step would fail on it later).
-void Simulation::refuse_meshes_cut_off(const ibm::Domain& d, const char* change) const {
+void Simulation::refuse_meshes_cut_off(const ibm::Domain& d, ibm::Stencil stencil, const char* change) const {
   for (const auto& [id, m] : meshes_) {
     int face = 0;
     const int64_t out = first_outside(d, m.x.data(), m.nodes(), &face);
@@ -325,9 +324,7 @@ void Simulation::refuse_meshes_cut_off(const ibm::Domain& d, const char* change)
            ") beyond the wall ", face_name(face),
            " (walls lie half a spacing outside the first and last fluid node): move or remove the mesh first");
     }
-    const int64_t bad = ibm::dispatch(stencil_, [&](auto tag) {
-      return ibm::first_unsupported<decltype(tag)::value>(d, m.x.data(), m.nodes());
-    });
+    const int64_t bad = first_unsupported(d, stencil, m.x.data(), m.nodes());
     if (bad >= 0) {
       const double* p = m.x.data() + 3 * bad;
       fail(LBIB_EINVAL, change, " would leave mesh ", id, " node ", bad, " at (", p[0], ", ", p[1], ", ", p[2],
@@ -494,10 +491,7 @@ void Simulation::step_once() {
       m.zlo = -node_max(nn, -inf, [z](int64_t i) { return -z[3 * i]; });
       if (walls) refuse_outside("left the fluid domain", id, m.x.data(), m.nodes(), LBIB_EUNSTABLE);
       // Inside the wall planes a node always has fluid support unless solids take it.
-      const int64_t bad = dom.solid ? ibm::dispatch(stencil_, [&](auto tag) {
-        return ibm::first_unsupported<decltype(tag)::value>(dom, m.x.data(), m.nodes());
-      })
-                                    : -1;
+      const int64_t bad = dom.solid ? first_unsupported(dom, stencil_, m.x.data(), m.nodes()) : -1;
       if (bad >= 0) {
         const double* p = &m.x[size_t(3 * bad)];
         fail(LBIB_EUNSTABLE, "mesh ", id, " node ", bad, " at (", p[0], ", ", p[1], ", ", p[2],
@@ -674,10 +668,7 @@ int32_t Simulation::add_mesh(std::vector<double> x, std::vector<int32_t> tri, co
         fail(LBIB_EINVAL, "triangle ", t, " references vertex ", v, ", but the mesh has ", n, " vertices");
     }
   refuse_outside("lies", 0, x.data(), n, LBIB_EINVAL);
-  const ibm::Domain dom = domain();
-  const int64_t bad = ibm::dispatch(stencil_, [&](auto tag) {
-    return ibm::first_unsupported<decltype(tag)::value>(dom, x.data(), n);
-  });
+  const int64_t bad = first_unsupported(domain(), stencil_, x.data(), n);
   if (bad >= 0)
     fail(LBIB_EINVAL, "vertex ", bad, " at (", x[size_t(3 * bad)], ", ", x[size_t(3 * bad + 1)], ", ",
          x[size_t(3 * bad + 2)], ") has no fluid cell in its stencil (inside a solid or beyond a wall)");
@@ -939,10 +930,7 @@ void Simulation::set_mesh_positions(int32_t id, const double* x, int64_t len) {
       fail(LBIB_EINVAL, "mesh ", id, " node ", i, ": position is not finite or more than ", kFarPosition,
            " lattice units from the origin");
   refuse_outside("lies", id, x, m.nodes(), LBIB_EINVAL);
-  const ibm::Domain dom = domain();
-  const int64_t bad = ibm::dispatch(stencil_, [&](auto tag) {
-    return ibm::first_unsupported<decltype(tag)::value>(dom, x, m.nodes());
-  });
+  const int64_t bad = first_unsupported(domain(), stencil_, x, m.nodes());
   if (bad >= 0)
     fail(LBIB_EINVAL, "mesh ", id, " node ", bad, " at (", x[3 * bad], ", ", x[3 * bad + 1], ", ", x[3 * bad + 2],
          ") has no fluid cell in its stencil (inside a solid or beyond a wall)");

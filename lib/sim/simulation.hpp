@@ -245,7 +245,7 @@ class Simulation {
   ibm::Domain domain() const;
   int64_t first_outside(const double* x, int64_t n, int* face) const;
   int64_t first_outside(const ibm::Domain& d, const double* x, int64_t n, int* face) const;
-  void refuse_meshes_cut_off(const ibm::Domain& d, const char* change) const;
+  void refuse_meshes_cut_off(const ibm::Domain& d, ibm::Stencil stencil, const char* change) const;
   void refuse_outside(const char* what, int32_t id, const double* x, int64_t n, int32_t status) const;
 
   fluid::Grid grid_;

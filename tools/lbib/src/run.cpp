@@ -146,10 +146,12 @@ class Output {
 
   // The files of this scene's series in the folder: <name>_<step>.vti and
   // <name>_<step>_mesh<id>.vtp, any number of digits (a run of 10⁶ steps or more
-  // pads its steps wider than an earlier, shorter one), with their steps.
-  std::map<int64_t, std::vector<std::string>> series_in_folder() const {
+  // pads its steps wider than an earlier, shorter one), by step and then by the
+  // width of the step's digits.
+  using Series = std::map<int64_t, std::map<std::size_t, std::vector<std::string>>>;
+  Series series_in_folder() const {
     std::error_code ec;
-    std::map<int64_t, std::vector<std::string>> found;
+    Series found;
     const std::string head = name_ + "_";
     for (const auto& e : fs::directory_iterator(dir_, ec)) {
       const std::string f = e.path().filename().string();
@@ -163,7 +165,7 @@ class Output {
         while (k < rest.size() && std::isdigit(static_cast<unsigned char>(rest[k]))) ++k;
       const bool vti = rest == ".vti";
       const bool vtp = k > 5 && rest.substr(k) == ".vtp";
-      if (vti || vtp) found[std::stoll(f.substr(i, j - i))].push_back(f);
+      if (vti || vtp) found[std::stoll(f.substr(i, j - i))][j - i].push_back(f);
     }
     return found;
   }
@@ -171,27 +173,12 @@ class Output {
   // The VTK files of earlier steps already in the folder (a restarted run keeps
   // them in its series).
   void adopt_existing(int64_t up_to_step) {
-    const std::size_t head = name_.size() + 1;
-    auto width = [head](const std::string& f) {
-      std::size_t j = head;
-      while (j < f.size() && std::isdigit(static_cast<unsigned char>(f[j]))) ++j;
-      return j - head;
-    };
-    for (auto& [step, files] : series_in_folder()) {
+    for (const auto& [step, by_width] : series_in_folder()) {
       if (step > up_to_step) continue;
       // One width per step (runs of different lengths may both have left a step's
       // files): this run's width if there, else the widest.
-      bool own = false;
-      std::size_t widest = 0;
-      for (const auto& f : files) {
-        own = own || width(f) == std::size_t(width_);
-        widest = std::max(widest, width(f));
-      }
-      const std::size_t w = own ? std::size_t(width_) : widest;
-      std::vector<std::string> keep;
-      for (const auto& f : files)
-        if (width(f) == w) keep.push_back(f);
-      add_entries(step, keep);
+      const auto own = by_width.find(std::size_t(width_));
+      add_entries(step, own != by_width.end() ? own->second : by_width.rbegin()->second);
     }
   }
 
@@ -555,18 +542,19 @@ int run_scene(const Scene& scene, const RunOptions& opt) {
   if (start == 0 && vtk_every > 0 && !opt.quiet) {
     // Files of an earlier run of this name stay (nothing a user wrote is deleted),
     // but this run's series will not list those it does not rewrite: say so.
-    std::set<std::string> own;
-    for (const auto& [st, files] : out.series_in_folder())
-      if (st <= steps && (st % vtk_every == 0 || st == steps))
-        for (const auto& f : vtk_files(sim, out.prefix(st))) own.insert(f);
     std::size_t n = 0;
     std::string first;
-    for (const auto& [st, files] : out.series_in_folder())
-      for (const auto& f : files)
-        if (!own.count(f)) {
-          ++n;
-          if (first.empty()) first = f;
-        }
+    for (const auto& [st, by_width] : out.series_in_folder()) {
+      std::set<std::string> own;
+      if (st <= steps && (st % vtk_every == 0 || st == steps))
+        for (const auto& f : vtk_files(sim, out.prefix(st))) own.insert(f);
+      for (const auto& [w, files] : by_width)
+        for (const auto& f : files)
+          if (!own.count(f)) {
+            ++n;
+            if (first.empty()) first = f;
+          }
+    }
     if (n > 0)
       std::fprintf(stderr,
                    "lbib: %s: note: %s already holds %zu VTK file%s of a run named \"%s\" that this run "
